@@ -1,0 +1,36 @@
+"""Command line: ``dclab-hyperlut <command> ...``
+
+Each command lives in ``task_<command>.py`` with ``add_parser`` (its
+argparse sub-parser) and ``run`` (what the console script calls), and
+wraps a documented Python function.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .._version import __version__
+from . import task_luts
+
+#: Commands in the order of ``--help``
+TASKS = [task_luts]
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``dclab-hyperlut``"""
+    ap = argparse.ArgumentParser(
+        prog="dclab-hyperlut",
+        description="Hyperelastic Young's-modulus look-up tables for RT-DC.")
+    ap.add_argument("--version", action="version",
+                    version=f"dclab-hyperlut {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for task in TASKS:
+        task.add_parser(sub)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit code"""
+    args = parser().parse_args(sys.argv[1:] if argv is None else argv)
+    return int(args.run(args) or 0)

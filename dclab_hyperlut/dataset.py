@@ -1,0 +1,154 @@
+"""Young's modulus of an RT-DC dataset (dclab's ``RTDCBase``)
+
+Settings come, in this order, from the arguments, from
+``ds.config["calculation"]`` (dclab's "emodulus ..." keys) and from the
+measurement's metadata (setup, imaging) and features (``temp``).
+"""
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .catalog import default_lut
+from .compute import get_emodulus
+from .errors import DatasetError
+from .table import LookupTable
+from .viscosity import KNOWN_MEDIA, PowerLaw, ViscosityModel
+
+#: Viscosity model when neither the caller nor the dataset names one
+#: (DCscope's default; dclab's ancillary falls back to herold-2017)
+DEFAULT_VISC_MODEL = "buyukurganci-2022"
+
+
+def _config(ds, section: str, key: str):
+    try:
+        return ds.config[section][key]
+    except KeyError:
+        return None
+
+
+def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
+                     visc_model=None, channel_width=None, flow_rate=None,
+                     px_um=None) -> dict[str, Any]:
+    """The keyword arguments of :func:`get_emodulus` for a dataset
+
+    Also returns, under "temperature_source", where the temperature
+    came from ("argument", "calculation", "temp feature",
+    "setup:temperature" or None for a viscosity given directly).
+
+    Raises
+    ------
+    DatasetError
+        For a reservoir measurement, or when something needed is
+        missing from both the arguments and the dataset
+    """
+    name = getattr(ds, "path", None) or getattr(ds, "identifier", "dataset")
+    region = _config(ds, "setup", "chip region")
+    if region is not None and str(region).lower() == "reservoir":
+        raise DatasetError(
+            f"{name}: reservoir measurement: the Young's modulus is only "
+            "defined for channel measurements (as in dclab)!")
+    calc = ds.config["calculation"] if "calculation" in ds.config else {}
+    lut_data = lut_data or calc.get("emodulus lut") or default_lut()
+
+    out = {"lut_data": lut_data}
+    for key, value, section, meta_key, unit in (
+            ("channel_width", channel_width, "setup", "channel width", "µm"),
+            ("flow_rate", flow_rate, "setup", "flow rate", "µL/s"),
+            ("px_um", px_um, "imaging", "pixel size", "µm")):
+        if value is None:
+            value = _config(ds, section, meta_key)
+        if value is None:
+            raise DatasetError(f"{name}: [{section}] '{meta_key}' [{unit}] "
+                               "is not in the metadata; give it explicitly!")
+        out[key] = value
+
+    if medium is None:
+        if calc.get("emodulus viscosity") is not None and \
+                str(calc.get("emodulus medium", "other")).lower() == "other":
+            medium = float(calc["emodulus viscosity"])
+        else:
+            medium = calc.get("emodulus medium") or \
+                _config(ds, "setup", "medium")
+    if medium is None or (isinstance(medium, str)
+                          and medium not in KNOWN_MEDIA):
+        raise DatasetError(
+            f"{name}: medium {medium!r} is unknown: give a known medium "
+            f"({', '.join(KNOWN_MEDIA)}), its viscosity in mPa s, or a "
+            "power law!")
+
+    if isinstance(medium, (PowerLaw, int, float)):
+        out.update(medium=medium, temperature=None, visc_model=None,
+                   temperature_source=None)
+        return out
+    source = "argument"
+    if temperature is None and calc.get("emodulus temperature") is not None:
+        temperature, source = calc["emodulus temperature"], "calculation"
+    if temperature is None and "temp" in ds:
+        temperature, source = np.asarray(ds["temp"]), "temp feature"
+    if temperature is None and _config(ds, "setup", "temperature"):
+        temperature = _config(ds, "setup", "temperature")
+        source = "setup:temperature"
+    if temperature is None:
+        raise DatasetError(f"{name}: no temperature (no 'temp' feature, no "
+                           "[setup] 'temperature'); give it explicitly!")
+    visc_model = visc_model or calc.get("emodulus viscosity model") \
+        or DEFAULT_VISC_MODEL
+    out.update(medium=medium, temperature=temperature,
+               visc_model=visc_model, temperature_source=source)
+    return out
+
+
+def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
+             medium: str | float | PowerLaw | None = None,
+             temperature: float | npt.ArrayLike | None = None,
+             visc_model: ViscosityModel | None = None,
+             channel_width: float | None = None,
+             flow_rate: float | None = None,
+             px_um: float | None = None,
+             extrapolate: bool = False) -> npt.NDArray:
+    """Young's modulus [kPa] of every event of an RT-DC dataset
+
+    Parameters
+    ----------
+    ds
+        A dclab dataset (``dclab.new_dataset(...)``)
+    lut_data
+        Table (default: ``[calculation] emodulus lut``, else
+        :func:`dclab_hyperlut.default_lut`)
+    medium
+        Medium name, viscosity [mPa s] or
+        :class:`~dclab_hyperlut.viscosity.PowerLaw` (default:
+        ``[calculation]``, else ``[setup] medium``)
+    temperature
+        Temperature [°C] (default: ``[calculation] emodulus
+        temperature``, else the ``temp`` feature, else ``[setup]
+        temperature``)
+    visc_model
+        Viscosity model (default: ``[calculation]``, else
+        "buyukurganci-2022")
+    channel_width, flow_rate, px_um
+        Override the metadata [µm, µL/s, µm]
+    extrapolate
+        See :func:`dclab_hyperlut.get_emodulus`
+
+    Returns
+    -------
+    emodulus
+        One value per event (unfiltered), NaN outside the table
+    """
+    kw = resolve_settings(ds, lut_data=lut_data, medium=medium,
+                          temperature=temperature, visc_model=visc_model,
+                          channel_width=channel_width, flow_rate=flow_rate,
+                          px_um=px_um)
+    kw.pop("temperature_source")
+    for feat in ("area_um", "deform"):
+        if feat not in ds:
+            raise DatasetError(f"{getattr(ds, 'path', 'dataset')}: feature "
+                               f"'{feat}' is not available!")
+    return get_emodulus(deform=np.asarray(ds["deform"]),
+                        area_um=np.asarray(ds["area_um"]),
+                        extrapolate=extrapolate, **kw)

@@ -1,0 +1,208 @@
+"""Fast bilinear lookup of a :class:`~dclab_hyperlut.grid.RegularGrid`
+
+The events are processed in chunks that fit the processor caches, on a
+few threads (NumPy releases the GIL in its loops), with pixelation
+correction and Mietke scaling folded into the index arithmetic. Peak
+extra memory is the output array plus a few chunks per thread.
+
+NaN semantics (as scipy's RegularGridInterpolator with
+``fill_value=nan`` and as dclab's griddata): an event with a NaN
+coordinate, or outside the convex hull of the table, gives NaN. Events
+in grid cells crossed by the hull boundary are evaluated with the exact
+piecewise linear interpolant.
+"""
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+import os
+import threading
+from typing import Callable
+
+import numpy as np
+import numpy.typing as npt
+
+from .grid import RegularGrid
+
+#: Events per chunk (a few arrays of this size stay in the L2 cache)
+CHUNK_SIZE = 65536
+
+#: Number of threads for large inputs; environment variable
+#: ``DCLAB_HYPERLUT_NUM_THREADS`` (set it to 1 when running one process
+#: per core)
+NUM_THREADS = int(os.environ.get("DCLAB_HYPERLUT_NUM_THREADS",
+                                 min(4, os.cpu_count() or 1)))
+
+_executor: ThreadPoolExecutor | None = None
+_executor_lock = threading.Lock()
+
+
+def _get_executor(workers: int) -> ThreadPoolExecutor:
+    global _executor
+    with _executor_lock:
+        if _executor is None or _executor._max_workers != workers:
+            if _executor is not None:
+                _executor.shutdown(wait=False)
+            _executor = ThreadPoolExecutor(
+                max_workers=workers, thread_name_prefix="dclab-hyperlut")
+        return _executor
+
+
+def _lookup_chunk(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
+                  out: npt.NDArray, ax: float, bx: float,
+                  y_delta: Callable | None,
+                  factor: float | npt.NDArray
+                  ) -> tuple[npt.NDArray, npt.NDArray]:
+    """Bilinear values of one chunk written to `out`
+
+    Returns the chunk indices of the events that must be evaluated
+    with the exact interpolant, and their cell indices.
+
+    The padded grid coordinate is ``fx = x * ax + bx`` (the Mietke length
+    factor is folded into `ax`) and ``fy = (y - y_delta(x) - y0) / dy +
+    1``.
+    """
+    nx, ny = grid.shape
+    stride = ny + 2
+    values = grid.padded.reshape(-1)
+    fx = np.multiply(x, ax)
+    fx += bx
+    if y_delta is None:
+        fy = np.array(y, dtype=float)
+    else:
+        fy = y_delta(x)
+        np.subtract(y, fy, out=fy)
+    if grid.y_axis == "log":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            np.log(fy, out=fy)
+    fy -= grid.y0
+    fy *= 1 / grid.dy
+    fy += 1
+    # clamp into the padded grid; fmax maps NaN to 0.5 (a NaN border cell)
+    np.fmax(fx, 0.5, out=fx)
+    np.fmin(fx, nx + 0.5, out=fx)
+    np.fmax(fy, 0.5, out=fy)
+    np.fmin(fy, ny + 0.5, out=fy)
+    ix = fx.astype(np.intp)
+    iy = fy.astype(np.intp)
+    fx -= ix
+    fy -= iy
+    ix *= stride
+    ix += iy
+    k = ix
+    v00 = values.take(k)
+    k += 1
+    v01 = values.take(k)
+    k += stride
+    v11 = values.take(k)
+    k -= 1
+    v10 = values.take(k)
+    k -= stride
+    # v = v00 + tx (v10 - v00) + ty [(v01 - v00) + tx (v11 - v10 - v01 + v00)]
+    v11 -= v10
+    v11 -= v01
+    v11 += v00
+    v11 *= fx
+    v01 -= v00
+    v11 += v01
+    v11 *= fy
+    v10 -= v00
+    v10 *= fx
+    v10 += v00
+    np.add(v10, v11, out=out)
+    if not (isinstance(factor, float) and factor == 1.0):
+        out *= factor
+    # events in marked cells (hull boundary, kinks) are done exactly
+    exact = np.flatnonzero(grid.exact_cells.reshape(-1).take(k))
+    return exact, k.take(exact)
+
+def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
+                    x_factor: float = 1.0,
+                    y_delta: Callable | None = None,
+                    factor: float | npt.NDArray = 1.0,
+                    num_threads: int | None = None) -> npt.NDArray:
+    """Look up ``factor * z(x * x_factor, y - y_delta(x))``
+
+    Parameters
+    ----------
+    grid
+        The table on its regular grid
+    x
+        Abscissa of the events in the experiment's units (area [µm²]
+        or volume [µm³]), 1D float64
+    y
+        Deformation [-] of the events, 1D float64, same size as `x`
+    x_factor
+        Converts `x` to the table's units (Mietke length factor)
+    y_delta
+        Optional function of `x` that returns the deformation
+        correction to subtract (pixelation)
+    factor
+        Scales the looked-up values (Mietke modulus factor); a number
+        or one value per event
+    num_threads
+        Threads to use (default :const:`NUM_THREADS`)
+
+    Returns
+    -------
+    z
+        Values at the events, NaN outside the table
+    """
+    size = x.size
+    out = np.empty(size)
+    ax = x_factor / grid.dx
+    bx = 1 - grid.x0 / grid.dx
+    factor_is_array = np.ndim(factor) > 0
+    if not factor_is_array:
+        factor = float(factor)
+
+    def work(start: int) -> tuple[npt.NDArray, npt.NDArray]:
+        stop = min(start + CHUNK_SIZE, size)
+        fac = factor[start:stop] if factor_is_array else factor
+        idx, cells = _lookup_chunk(grid, x[start:stop], y[start:stop],
+                                   out[start:stop], ax, bx, y_delta, fac)
+        return idx + start, cells
+
+    starts = range(0, size, CHUNK_SIZE)
+    workers = NUM_THREADS if num_threads is None else int(num_threads)
+    if workers > 1 and len(starts) > 1:
+        parts = list(_get_executor(min(workers, len(starts))).map(
+            work, starts))
+    else:
+        parts = [work(start) for start in starts]
+    if parts:
+        idx = np.concatenate([p[0] for p in parts])
+        if idx.size:
+            # sorted by cell, qhull's simplex walk stays short
+            idx = idx[np.argsort(np.concatenate([p[1] for p in parts]),
+                                 kind="stable")]
+            xe = x[idx]
+            ye = y[idx] if y_delta is None else y[idx] - y_delta(xe)
+            ze = grid.evaluate_exact(xe * x_factor, ye)
+            out[idx] = ze * (factor[idx] if factor_is_array else factor)
+    return out
+
+
+def exact_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
+                 x_factor: float = 1.0,
+                 y_delta: Callable | None = None,
+                 factor: float | npt.NDArray = 1.0) -> npt.NDArray:
+    """Like :func:`bilinear_lookup`, with the exact interpolant for all
+
+    This reproduces dclab's piecewise linear interpolation (up to
+    rounding in the normalisation). Events are sorted by grid cell
+    first, which keeps qhull's point location short.
+    """
+    xt = x * x_factor
+    yt = y if y_delta is None else y - y_delta(x)
+    nx, ny = grid.shape
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tt = np.log(yt) if grid.y_axis == "log" else yt
+        ix = np.nan_to_num((xt - grid.x0) / grid.dx, nan=-1)
+        iy = np.nan_to_num((tt - grid.y0) / grid.dy, nan=-1)
+    key = np.clip(ix, -1, nx).astype(np.intp) * (ny + 2) \
+        + np.clip(iy, -1, ny).astype(np.intp)
+    order = np.argsort(key, kind="stable")
+    out = np.empty(x.size)
+    out[order] = grid.evaluate_exact(xt[order], yt[order])
+    out *= factor
+    return out

@@ -1,0 +1,1 @@
+"""Look-up table files of dclab-hyperlut (see README.md here)"""
