@@ -7,7 +7,7 @@ measurement's metadata (setup, imaging) and features (``temp``).
 from __future__ import annotations
 
 import pathlib
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -109,7 +109,9 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
              channel_width: float | None = None,
              flow_rate: float | None = None,
              px_um: float | None = None,
-             extrapolate: bool = False) -> npt.NDArray:
+             extrapolate: bool = False,
+             method: Literal["bilinear", "exact"] = "bilinear"
+             ) -> npt.NDArray:
     """Young's modulus [kPa] of every event of an RT-DC dataset
 
     Parameters
@@ -132,7 +134,7 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
         "buyukurganci-2022")
     channel_width, flow_rate, px_um
         Override the metadata [µm, µL/s, µm]
-    extrapolate
+    extrapolate, method
         See :func:`dclab_hyperlut.get_emodulus`
 
     Returns
@@ -151,4 +153,4 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
                                f"'{feat}' is not available!")
     return get_emodulus(deform=np.asarray(ds["deform"]),
                         area_um=np.asarray(ds["area_um"]),
-                        extrapolate=extrapolate, **kw)
+                        extrapolate=extrapolate, method=method, **kw)

@@ -86,7 +86,8 @@ def test_linear_table_is_exact(linear_table):
     assert np.max(np.abs(e - expected)) <= bound
     assert np.max(np.abs(e - expected)) > bound / 10  # the bound is tight
     # outside the support: NaN
-    out = dh.get_emodulus([0.05, 0.05, 0.2], [20, 400, 100], **kw)
+    with pytest.warns(dh.YoungsModulusLookupTableExceededWarning):
+        out = dh.get_emodulus([0.05, 0.05, 0.2], [20, 400, 100], **kw)
     assert np.all(np.isnan(out))
 
 
