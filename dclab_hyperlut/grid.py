@@ -68,6 +68,11 @@ class RegularGrid:
     #: Cells (indexed by their lower-left padded node) whose events are
     #: evaluated exactly: hull boundary and large bilinear error
     exact_cells: npt.NDArray
+    #: Bilinear coefficients (a, b, c, d) of each cell, flat cell index
+    #: ``k * (ny + 2) + l``: ``z = a + b tx + c ty + d tx ty`` with the
+    #: local coordinates tx, ty in [0, 1); NaN rows for the marked cells
+    #: and the cells outside the hull, one cache line per lookup
+    coefficients: npt.NDArray
     #: Normalisation of the exact interpolant (dclab's axis maxima)
     x_norm: float
     y_norm: float
@@ -81,8 +86,9 @@ class RegularGrid:
 
     @property
     def nbytes(self) -> int:
-        """Memory taken by the node values and the cell mask [B]"""
-        return self.padded.nbytes + self.exact_cells.nbytes
+        """Memory taken by the grid [B]"""
+        return (self.padded.nbytes + self.exact_cells.nbytes
+                + self.coefficients.nbytes)
 
     def nodes(self) -> tuple[npt.NDArray, npt.NDArray]:
         """Node coordinates (x, y) along both axes (table units)"""
@@ -180,7 +186,15 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
     # events clamped into the border cells are outside the bounding box
     marked[0, :] = marked[nx:, :] = False
     marked[:, 0] = marked[:, ny:] = False
+    coef = np.full(padded.shape + (4,), np.nan)
+    v00, v10 = padded[:-1, :-1], padded[1:, :-1]
+    v01, v11 = padded[:-1, 1:], padded[1:, 1:]
+    coef[:-1, :-1] = np.stack([v00, v10 - v00, v01 - v00,
+                               v11 - v10 - v01 + v00], axis=-1)
+    coef[marked] = np.nan
     return RegularGrid(x0=float(xg[0]), dx=float(dx), y0=float(tg[0]),
                        dy=float(dt), y_axis=y_axis, padded=padded,
-                       exact_cells=marked, x_norm=float(x_norm),
-                       y_norm=float(y_norm), exact=exact)
+                       exact_cells=marked,
+                       coefficients=coef.reshape(-1, 4),
+                       x_norm=float(x_norm), y_norm=float(y_norm),
+                       exact=exact)

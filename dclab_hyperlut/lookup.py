@@ -23,7 +23,9 @@ import numpy.typing as npt
 
 from .grid import RegularGrid
 
-#: Events per chunk (a few arrays of this size stay in the L2 cache)
+#: Largest number of events per chunk; smaller inputs are split into
+#: about four chunks per thread, so that the temporaries stay small
+#: against the input arrays
 CHUNK_SIZE = 65536
 
 #: Number of threads for large inputs; environment variable
@@ -62,8 +64,6 @@ def _lookup_chunk(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     1``.
     """
     nx, ny = grid.shape
-    stride = ny + 2
-    values = grid.padded.reshape(-1)
     fx = np.multiply(x, ax)
     fx += bx
     if y_delta is None:
@@ -71,49 +71,42 @@ def _lookup_chunk(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     else:
         fy = y_delta(x)
         np.subtract(y, fy, out=fy)
-    if grid.y_axis == "log":
-        with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if grid.y_axis == "log":
             np.log(fy, out=fy)
-    fy -= grid.y0
-    fy *= 1 / grid.dy
-    fy += 1
-    # clamp into the padded grid; fmax maps NaN to 0.5 (a NaN border cell)
-    np.fmax(fx, 0.5, out=fx)
-    np.fmin(fx, nx + 0.5, out=fx)
-    np.fmax(fy, 0.5, out=fy)
-    np.fmin(fy, ny + 0.5, out=fy)
-    ix = fx.astype(np.intp)
-    iy = fy.astype(np.intp)
+        fy -= grid.y0
+        fy *= 1 / grid.dy
+        fy += 1
+        # clamp into the padded grid (border cells are NaN); NaN stays
+        # NaN, casts to the most negative integer and is clamped to 0
+        np.clip(fx, 0.5, nx + 0.5, out=fx)
+        np.clip(fy, 0.5, ny + 0.5, out=fy)
+        ix = fx.astype(np.intp)
+        iy = fy.astype(np.intp)
+    np.maximum(ix, 0, out=ix)
+    np.maximum(iy, 0, out=iy)
     fx -= ix
     fy -= iy
-    ix *= stride
+    ix *= ny + 2
     ix += iy
     k = ix
-    v00 = values.take(k)
-    k += 1
-    v01 = values.take(k)
-    k += stride
-    v11 = values.take(k)
-    k -= 1
-    v10 = values.take(k)
-    k -= stride
-    # v = v00 + tx (v10 - v00) + ty [(v01 - v00) + tx (v11 - v10 - v01 + v00)]
-    v11 -= v10
-    v11 -= v01
-    v11 += v00
-    v11 *= fx
-    v01 -= v00
-    v11 += v01
-    v11 *= fy
-    v10 -= v00
-    v10 *= fx
-    v10 += v00
-    np.add(v10, v11, out=out)
+    coef = grid.coefficients.take(k, axis=0)
+    # z = a + tx (b + ty d) + ty c
+    np.multiply(coef[:, 3], fy, out=out)
+    out += coef[:, 1]
+    out *= fx
+    out += coef[:, 0]
+    fy *= coef[:, 2]
+    out += fy
     if not (isinstance(factor, float) and factor == 1.0):
         out *= factor
-    # events in marked cells (hull boundary, kinks) are done exactly
-    exact = np.flatnonzero(grid.exact_cells.reshape(-1).take(k))
-    return exact, k.take(exact)
+    # NaN: outside the hull, or a marked cell (hull boundary, kink) whose
+    # events are evaluated exactly
+    nan = np.flatnonzero(np.isnan(out))
+    cells = k.take(nan)
+    exact = grid.exact_cells.reshape(-1).take(cells)
+    return nan[exact], cells[exact]
+
 
 def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
                     x_factor: float = 1.0,
@@ -155,15 +148,17 @@ def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     if not factor_is_array:
         factor = float(factor)
 
+    workers = NUM_THREADS if num_threads is None else int(num_threads)
+    chunk = int(min(CHUNK_SIZE, max(4096, -(-size // (4 * workers)))))
+
     def work(start: int) -> tuple[npt.NDArray, npt.NDArray]:
-        stop = min(start + CHUNK_SIZE, size)
+        stop = min(start + chunk, size)
         fac = factor[start:stop] if factor_is_array else factor
         idx, cells = _lookup_chunk(grid, x[start:stop], y[start:stop],
                                    out[start:stop], ax, bx, y_delta, fac)
         return idx + start, cells
 
-    starts = range(0, size, CHUNK_SIZE)
-    workers = NUM_THREADS if num_threads is None else int(num_threads)
+    starts = range(0, size, chunk)
     if workers > 1 and len(starts) > 1:
         parts = list(_get_executor(min(workers, len(starts))).map(
             work, starts))
