@@ -32,7 +32,6 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import LinearNDInterpolator
-from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
 #: Default number of grid nodes (abscissa, deformation)
@@ -169,13 +168,18 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
                         inside[:-1, 1:], inside[1:, 1:]])
     marked = np.zeros_like(inside)
     marked[:-1, :-1] = corners.any(axis=0) & ~corners.all(axis=0)
-    # a cell without an inside node can still hold a corner of the hull
+    # the cells the hull boundary crosses: walk along every hull edge in
+    # steps of a quarter cell (a cell the boundary enters is partial by
+    # its corners, except near a sharp hull vertex, which this catches)
     hull = ConvexHull(np.column_stack([x, y]))
-    hx = np.floor((x[hull.vertices] - xg[0]) / dx).astype(int) + 1
-    ht = np.floor((fwd(y[hull.vertices]) - tg[0]) / dt).astype(int) + 1
-    marked[np.clip(hx, 1, nx - 1), np.clip(ht, 1, ny - 1)] = True
-    # one cell of margin against rounding at the hull boundary
-    marked = binary_dilation(marked, structure=np.ones((3, 3), bool))
+    hx = (x[hull.simplices] - xg[0]) / dx
+    ht = (fwd(y[hull.simplices]) - tg[0]) / dt
+    for (x1, x2), (t1, t2) in zip(hx, ht):
+        steps = int(4 * max(abs(x2 - x1), abs(t2 - t1))) + 2
+        s = np.linspace(0, 1, steps)
+        ci = np.floor(x1 + s * (x2 - x1)).astype(int) + 1
+        cj = np.floor(t1 + s * (t2 - t1)).astype(int) + 1
+        marked[np.clip(ci, 1, nx - 1), np.clip(cj, 1, ny - 1)] = True
     # cells with a kink: bilinear centre value against the exact one
     centre = sample(0.5 * (xg[1:] + xg[:-1]), 0.5 * (tg[1:] + tg[:-1]))
     bilinear = 0.25 * (values[1:, 1:] + values[:-1, 1:]
