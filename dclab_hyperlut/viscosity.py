@@ -172,11 +172,15 @@ def viscosity_buyukurganci_2022(medium: str, channel_width: float,
     check_temperature("buyukurganci-2022", temperature)
     a, beta = B22_MEDIA[medium]
     kelvin = np.add(temperature, 273.15)
-    k = a * np.exp(B22_LAMBDA / kelvin)
     n = B22_ALPHA * kelvin + beta
-    shear_rate = shear_rate_square_channel(flow_rate, channel_width, n)
-    return k * shear_rate**(n - 1) * 1e3
-
+    # K gamma^(n-1) 1e3 with K = A exp(lambda/T), as one exp: one
+    # transcendental per event instead of a power with a per-event exponent
+    log_rate = np.log(0.6671 + 0.2121 / n)
+    log_rate += np.log(8 * flow_rate / (channel_width * 1e-3)**3)
+    arg = B22_LAMBDA / kelvin
+    arg += (n - 1) * log_rate
+    arg += np.log(a * 1e3)
+    return np.exp(arg)
 
 def viscosity_herold_2017(medium: str, channel_width: float,
                           flow_rate: float, temperature: float | npt.NDArray

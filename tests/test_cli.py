@@ -1,0 +1,51 @@
+"""Command line: dclab-hyperlut --version, luts"""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from dclab_hyperlut import __version__, cli
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"dclab-hyperlut {__version__}"
+
+
+def test_luts_json(capsys):
+    assert cli.main(["luts", "--json"]) == 0
+    infos = json.loads(capsys.readouterr().out)
+    by_id = {i["identifier"]: i for i in infos}
+    for ident in ("HE-2D-FEM-22", "HE-3D-FEM-22", "LE-2D-FEM-19"):
+        assert by_id[ident]["source"] == "dclab"
+    assert by_id["HE-3D-FEM-22"]["geometry"] == "square"
+    assert by_id["HE-2D-FEM-22"]["geometry"] == "cylinder"
+    assert by_id["HE-3D-FEM-22"]["area_um_range"] == pytest.approx(
+        [29.1587, 281.455], abs=1e-3)
+    for info in infos:
+        assert info["geometry"] in ("cylinder", "square")
+        assert info["source"] in ("lut_data", "dclab")
+
+
+def test_luts_text(capsys):
+    assert cli.main(["luts"]) == 0
+    out = capsys.readouterr().out
+    assert "HE-3D-FEM-22  [dclab]" in out
+    assert "geometry square, material neo-hookean" in out
+
+
+def test_console_script():
+    """The installed entry point runs in a fresh process"""
+    proc = subprocess.run([sys.executable, "-m", "dclab_hyperlut", "luts",
+                           "--json"], capture_output=True, text=True,
+                          check=True)
+    assert len(json.loads(proc.stdout)) >= 3
+
+
+def test_no_command(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main([])
+    assert exc.value.code == 2
