@@ -64,6 +64,28 @@ class Fluid:
     m: float | None = None
     n: float | None = None
 
+    @classmethod
+    def from_meta(cls, meta, power_law: bool, viscosity_key: str
+                  ) -> "Fluid":
+        """From metadata with dclab's power-law keys
+
+        Parameters
+        ----------
+        meta
+            Mapping with "fluid_consistency_coefficient" [Pa s^n] and
+            "fluid_flow_behaviour_index" (power law) or `viscosity_key`
+            [mPa s] (Newtonian)
+        power_law
+            Whether the fluid is a power law
+        viscosity_key
+            Key of the Newtonian viscosity
+        """
+        if power_law:
+            return cls("power-law",
+                       m=float(meta["fluid_consistency_coefficient"]),
+                       n=float(meta["fluid_flow_behaviour_index"]))
+        return cls("newtonian", viscosity=float(meta[viscosity_key]))
+
     def describe(self) -> str:
         if self.model == "power-law":
             return f"power law m={self.m:g} Pa s^n, n={self.n:g}"
@@ -270,13 +292,8 @@ class LookupTable:
             if key not in meta:
                 raise LUTFormatError(f"{where}: metadata lack '{key}'!")
         records = pd.DataFrame(data, columns=columns)
-        if "fluid_consistency_coefficient" in meta:
-            fluid = Fluid("power-law",
-                          m=float(meta["fluid_consistency_coefficient"]),
-                          n=float(meta["fluid_flow_behaviour_index"]))
-        else:
-            fluid = Fluid("newtonian",
-                          viscosity=float(meta["fluid_viscosity"]))
+        fluid = Fluid.from_meta(meta, "fluid_consistency_coefficient" in meta,
+                                "fluid_viscosity")
         model = str(meta.get("model", "linear elastic")).lower()
         material = "neo-hookean" if "hyper" in model or "neo" in model \
             else "linear-elastic"
@@ -427,13 +444,8 @@ class LookupTable:
                         f"'{path}': records/{name} must be in "
                         f"'{UNITS[name]}', got {unit!r}!")
                 cols[name] = ds[()]
-            if at["fluid_model"] == "power-law":
-                fluid = Fluid("power-law",
-                              m=float(at["fluid_consistency_coefficient"]),
-                              n=float(at["fluid_flow_behaviour_index"]))
-            else:
-                fluid = Fluid("newtonian",
-                              viscosity=float(at["fluid_newtonian_viscosity"]))
+            fluid = Fluid.from_meta(at, at["fluid_model"] == "power-law",
+                                    "fluid_newtonian_viscosity")
             meta = json.loads(at.get("metadata", "{}"))
             return cls(identifier=str(at["identifier"]),
                        records=pd.DataFrame(cols),
