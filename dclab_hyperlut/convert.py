@@ -29,7 +29,7 @@ import numpy as np
 from ._version import __version__
 from .catalog import default_lut, load_table
 from .dataset import DEFAULT_VISC_MODEL, resolve_settings
-from .errors import DatasetError, LUTError
+from .errors import DatasetError, describe_error
 from .table import file_digest
 from .viscosity import PowerLaw
 
@@ -242,26 +242,6 @@ def _json_log(record: dict) -> list[str]:
             return "..." + obj[-(LOG_LINE_LENGTH - 43):]
         return obj
     return json.dumps(shorten(record), indent=1, sort_keys=True).splitlines()
-
-
-def describe_error(exc: BaseException) -> str:
-    """One line naming the reason of a failed conversion"""
-    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-    if isinstance(exc, (DatasetError, LUTError)):
-        return text
-    if isinstance(exc, FileNotFoundError):
-        return "file not found"
-    if isinstance(exc, PermissionError):
-        return f"permission denied: {exc.filename or text}"
-    if isinstance(exc, OSError):
-        if "file signature not found" in text:
-            return "not an HDF5 file (not an RT-DC measurement)"
-        if "truncated" in text:
-            return "truncated HDF5 file (incomplete copy?)"
-        if "Unable to" in text or "HDF5" in text or "h5" in text.lower():
-            return f"corrupted HDF5 file ({text})"
-        return f"I/O error: {text}"
-    return f"{type(exc).__name__}: {text}"
 
 
 def convert_file(path_in: str | os.PathLike, path_out: str | os.PathLike,

@@ -48,3 +48,23 @@ class LUTFormatError(LUTError):
 
 class DatasetError(ValueError):
     """An RT-DC dataset lacks what the Young's modulus computation needs"""
+
+
+def describe_error(exc: BaseException) -> str:
+    """One line naming the reason of a failed conversion"""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if isinstance(exc, (DatasetError, LUTError)):
+        return text
+    if isinstance(exc, FileNotFoundError):
+        return "file not found"
+    if isinstance(exc, PermissionError):
+        return f"permission denied: {exc.filename or text}"
+    if isinstance(exc, OSError):
+        if "file signature not found" in text:
+            return "not an HDF5 file (not an RT-DC measurement)"
+        if "truncated" in text:
+            return "truncated HDF5 file (incomplete copy?)"
+        if "Unable to" in text or "HDF5" in text or "h5" in text.lower():
+            return f"corrupted HDF5 file ({text})"
+        return f"I/O error: {text}"
+    return f"{type(exc).__name__}: {text}"

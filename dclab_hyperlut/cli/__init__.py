@@ -10,10 +10,10 @@ import argparse
 import sys
 
 from .._version import __version__
-from . import task_convert, task_example, task_luts
+from . import task_convert, task_example, task_luts, task_plot
 
 #: Commands in the order of ``--help``
-TASKS = [task_convert, task_luts, task_example]
+TASKS = [task_convert, task_plot, task_luts, task_example]
 
 
 def parser() -> argparse.ArgumentParser:

@@ -5,6 +5,7 @@ import argparse
 import sys
 
 from ..convert import convert
+from ..errors import describe_error
 from ..dataset import DEFAULT_VISC_MODEL
 
 EPILOG = """\
@@ -94,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        print(f"ERROR: {exc}", file=sys.stderr)
+        print(f"ERROR: {describe_error(exc)}", file=sys.stderr)
         return 1
     for res in summary.results:
         if res.status == "skipped":
