@@ -1,5 +1,12 @@
 """Steady fluid-structure solver that regenerates the look-up tables
 
-Installed as ``dclab_hyperlut.solver`` (extra ``solver``). Its content
-comes with the solver issues.
+Installed as ``dclab_hyperlut.solver``; needs the extra ``solver``
+(NGSolve). ``simulate(Scene(...))`` runs one scene.
 """
+from .scene import Fluid, Scene  # noqa: F401
+
+
+def simulate(*args, **kwargs):
+    """See :func:`dclab_hyperlut.solver.run.simulate`"""
+    from .run import simulate as _simulate
+    return _simulate(*args, **kwargs)

@@ -10,10 +10,11 @@ import argparse
 import sys
 
 from .._version import __version__
-from . import task_convert, task_example, task_luts, task_plot
+from . import (task_convert, task_example, task_luts, task_plot,
+               task_simulate)
 
 #: Commands in the order of ``--help``
-TASKS = [task_convert, task_plot, task_luts, task_example]
+TASKS = [task_convert, task_plot, task_luts, task_example, task_simulate]
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,0 +1,245 @@
+"""Steady monolithic fluid-structure model of a cell in a tube (NGSolve)
+
+Axisymmetric, in the meridian half plane (z along x, r along y), on the
+reference configuration (ALE):
+
+- fluid: P2/P1 Taylor-Hood, lab frame (walls at rest, the cell moving at
+  the unknown speed U), pulled back with ``F = I + grad d``; the
+  displacement d lives on the whole mesh, its fluid part is a stiffened
+  harmonic extension;
+- cell: incompressible neo-Hookean (or linear elastic: Saint
+  Venant-Kirchhoff, the linear law in the Green-Lagrange strain) mixed
+  P2/P1, total Lagrangian;
+- U is a global unknown fixed by zero mean axial displacement of the
+  cell, which makes the net axial force on the cell vanish;
+- the fluid traction reaches the cell by testing the fluid equations
+  with the displacement test function as well (variationally
+  consistent, no interface stress recovery).
+
+Internal units: µm, ms, Pa (so velocities are µm/ms = mm/s and
+viscosities Pa ms = mPa s... times 1e3: 6 mPa s = 6e-3 Pa s = 6 Pa ms).
+The formulation and its limits are described in
+``../shared/notes/fem-feasibility.md``; the mesh tangles at D of about
+0.05 (the issue's cure is pending).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+
+from .mesh import MeshSpec, axisymmetric_mesh
+from .scene import Scene
+
+#: Relative weight of the mesh-extension operator (against the shear
+#: modulus times the channel radius); small enough not to change D
+EXTENSION_WEIGHT = 1e-4
+
+
+class SolverError(RuntimeError):
+    """The steady state was not found (see the message for why)"""
+
+
+@dataclass
+class NewtonReport:
+    converged: bool
+    iterations: int
+    residual: float
+    reason: str = ""
+
+
+def flow_units(scene: Scene) -> dict:
+    """Scene quantities in the solver's units (µm, ms, Pa)"""
+    rc = scene.channel_radius
+    q = scene.flow_rate * 1e6  # uL/s -> um^3/ms
+    mean = q / (math.pi * rc**2)
+    fl = scene.fluid
+    if fl.model == "newtonian":
+        consistency, n = fl.viscosity, 1.0  # mPa s = Pa ms... see below
+        # viscosity [mPa s] = 1e-3 Pa s = 1 Pa ms
+        consistency = fl.viscosity
+    else:
+        # eta [Pa s] = m gamma[1/s]^(n-1) -> eta [Pa ms] = m 1e3^n g^(n-1)
+        consistency, n = fl.m * 1e3**fl.n, fl.n
+    return {"rc": rc, "q": q, "mean_speed": mean, "K": consistency, "n": n,
+            "gamma_min": fl.shear_rate_min * 1e-3,
+            "mu": scene.emodulus * 1e3 / 3,
+            "rho": scene.density * 1e-6}
+
+
+class AxisymmetricFSI:
+    """The discrete steady problem of one scene; see the module docstring
+
+    Parameters
+    ----------
+    scene
+        Geometry "cylinder"
+    spec
+        Mesh sizes (default: the scene's resolution preset)
+    """
+
+    def __init__(self, scene: Scene, spec: MeshSpec | None = None):
+        import ngsolve as ng
+        if scene.geometry != "cylinder":
+            raise ValueError("AxisymmetricFSI needs geometry 'cylinder'")
+        self.ng = ng
+        self.scene = scene
+        self.units = flow_units(scene)
+        self.spec = spec or MeshSpec.from_preset(
+            scene.channel_radius, scene.radius, scene.resolution)
+        self.mesh = axisymmetric_mesh(self.spec)
+        mesh = self.mesh
+        V = ng.VectorH1(mesh, order=2, definedon="fluid",
+                        dirichletx="wall|inlet|interface",
+                        dirichlety="wall|inlet|interface|axis|outlet")
+        Pf = ng.H1(mesh, order=1, definedon="fluid")
+        D = ng.VectorH1(mesh, order=2, dirichletx="wall|inlet|outlet",
+                        dirichlety="wall|inlet|outlet|axis")
+        Ps = ng.H1(mesh, order=1, definedon="cell")
+        N = ng.NumberSpace(mesh)
+        self.X = ng.FESpace([V, Pf, D, Ps, N])
+        self.gf = ng.GridFunction(self.X)
+        self.lift = ng.GridFunction(V)  # e_z on the interface
+        self.lift.Set(ng.CF((1, 0)), definedon=mesh.Boundaries("interface"))
+        self._mu = ng.Parameter(self.units["mu"])
+        self._power = ng.Parameter(1.0)  # 0: Newtonian at K, 1: power law
+        self._build_forms()
+        self.set_inflow()
+
+    # --- forms ----------------------------------------------------------
+    def viscosity(self, gamma2):
+        """Effective viscosity [Pa ms] for squared shear rate [1/ms^2]"""
+        ng = self.ng
+        u = self.units
+        n_eff = 1 + self._power * (u["n"] - 1)
+        return u["K"] * (gamma2 + u["gamma_min"]**2)**((n_eff - 1) / 2)
+
+    def _build_forms(self):
+        ng = self.ng
+        mesh = self.mesh
+        sc = self.scene
+        (u, p, d, ps, U), (v, q, e, qs, W) = self.X.TnT()
+        R = ng.y
+        F = ng.Id(2) + ng.Grad(d)
+        Ftt = 1 + d[1] / R
+        J = ng.Det(F) * Ftt
+        Finv = ng.Inv(F)
+        uu = u + U * self.lift
+        gu = (ng.Grad(u) + U * ng.Grad(self.lift)) * Finv
+        Du = 0.5 * (gu + gu.trans)
+        Dtt = uu[1] / (R * Ftt)
+        gamma2 = 2 * (ng.InnerProduct(Du, Du) + Dtt * Dtt)
+        eta = self.viscosity(gamma2)
+        w = v + e
+        gw = (ng.Grad(v) + ng.Grad(e)) * Finv
+        wtt = w[1] / (R * Ftt)
+        divu = ng.Trace(gu) + Dtt
+        fluid = (2 * eta * (ng.InnerProduct(Du, gw) + Dtt * wtt)
+                 - p * (ng.Trace(gw) + wtt) - q * divu) * J * R
+        if sc.inertia:
+            rel = uu - U * ng.CF((1, 0))  # velocity relative to the cell
+            fluid += self.units["rho"] * ng.InnerProduct(gu * rel, w) * J * R
+        mu = self._mu
+        if sc.material == "neo-hookean":
+            FinvT = Finv.trans
+            P = mu * (F - FinvT) + ps * J * FinvT
+            Ptt = mu * (Ftt - 1 / Ftt) + ps * J / Ftt
+            vol = J - 1
+        else:
+            # linear elastic law in the Green-Lagrange strain (Saint
+            # Venant-Kirchhoff): the small-strain law to first order, with
+            # the pressure geometrically exact, so that the ambient fluid
+            # pressure (arbitrary level) causes no spurious strain
+            FinvT = Finv.trans
+            E2 = 0.5 * (F.trans * F - ng.Id(2))
+            P = 2 * mu * F * E2 + ps * J * FinvT
+            Ptt = mu * Ftt * (Ftt * Ftt - 1) + ps * J / Ftt
+            vol = J - 1
+        if sc.bulk_modulus:
+            vol = vol - ps / (sc.bulk_modulus * 1e3)
+        solid = (ng.InnerProduct(P, ng.Grad(e)) + Ptt * e[1] / R
+                 + qs * vol) * R
+        h = ng.specialcf.mesh_size
+        ext = EXTENSION_WEIGHT * mu * self.units["rc"] \
+            * (self.spec.h_cell / h)**2 \
+            * ng.InnerProduct(ng.Grad(d), ng.Grad(e))
+        fluid, solid, ext = fluid.Compile(), solid.Compile(), ext.Compile()
+        a = ng.BilinearForm(self.X)
+        a += fluid * ng.dx(definedon=mesh.Materials("fluid"),
+                           bonus_intorder=2)
+        a += ext * ng.dx(definedon=mesh.Materials("fluid"))
+        a += solid * ng.dx(definedon=mesh.Materials("cell"),
+                           bonus_intorder=2)
+        a += W * d[0] * R * ng.dx(definedon=mesh.Materials("cell"))
+        self.a = a
+
+    def set_inflow(self):
+        """Developed power-law tube profile at the inlet (lab frame)"""
+        ng = self.ng
+        un = self.units
+        n = un["n"] if self._power.Get() > 0 else 1.0
+        umax = un["mean_speed"] * (3 * n + 1) / (n + 1)
+        prof = umax * (1 - (ng.y / un["rc"])**((n + 1) / n))
+        self.gf.components[0].Set(ng.CF((prof, 0)),
+                                  definedon=self.mesh.Boundaries("inlet"))
+
+    # --- solve ----------------------------------------------------------
+    def newton(self, tol: float = 1e-9, maxit: int = 25,
+               rtol: float = 1e-11) -> NewtonReport:
+        """Newton's method with UMFPACK; converged when the update is
+        below `tol` relative to the solution, or the residual (free
+        degrees of freedom) dropped below `rtol` times its initial value
+        """
+        ng = self.ng
+        vec = self.gf.vec
+        res = vec.CreateVector()
+        du = vec.CreateVector()
+        free = self.X.FreeDofs()
+        proj = ng.Projector(free, True)
+        r0 = None
+
+        def residual() -> float:
+            self.a.Apply(vec, res)
+            res.data = proj * res  # Dirichlet rows are not equations
+            return ng.Norm(res)
+
+        for it in range(1, maxit + 1):
+            rnorm = residual()
+            if r0 is None:
+                r0 = max(rnorm, 1e-300)
+            elif rnorm < rtol * r0:
+                return NewtonReport(True, it - 1, rnorm / r0)
+            self.a.AssembleLinearization(vec)
+            inv = self.a.mat.Inverse(free, inverse="umfpack")
+            du.data = inv * res
+            vec.data -= du
+            step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
+            if not math.isfinite(step):
+                return NewtonReport(False, it, float("nan"), "NaN in Newton")
+            if it > 3 and rnorm > 1e3 * r0:
+                return NewtonReport(False, it, rnorm / r0, "Newton diverges")
+            if step < tol:
+                return NewtonReport(True, it, residual() / r0)
+        return NewtonReport(False, maxit, residual() / r0,
+                            f"no convergence in {maxit} Newton steps")
+
+    def set_emodulus(self, emodulus: float) -> None:
+        """Young's modulus [kPa] of the next solve"""
+        self._mu.Set(emodulus * 1e3 / 3)
+
+    def speed(self) -> float:
+        """Cell speed U [µm/ms = mm/s] in the lab frame"""
+        return float(self.gf.components[4].vec[0])
+
+    def min_jacobian(self) -> float:
+        """Smallest det(grad x) of the fluid mesh motion (quadrature points)
+        """
+        ng = self.ng
+        d = self.gf.components[2]
+        J = ng.Det(ng.Id(2) + ng.Grad(d))
+        pts = self.mesh.MapToAllElements(
+            ng.IntegrationRule(ng.TRIG, 4), ng.VOL)
+        vals = J(pts)
+        return float(np.min(vals))

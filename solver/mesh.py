@@ -1,0 +1,80 @@
+"""Meshes of the axisymmetric channel with a spherical cell (NGSolve)
+
+The meridian half plane: z (flow direction) along x, r along y. The
+cell is a half disc of radius r at the origin, drawn with exact rational
+quadratic arcs and curved elements, so that the undeformed contour has
+no geometric deformation (D below 1e-8).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Mesh presets: element size on and in the cell (fraction of the cell
+#: radius), on the wall next to the cell (multiple of the cell size), far
+#: away [µm], channel half length (multiple of the channel radius),
+#: geometry order
+PRESETS = {
+    "coarse": dict(cell=1 / 8, wall=2.0, far=3.0, length=8.0, order=3),
+    "medium": dict(cell=1 / 16, wall=2.0, far=2.0, length=10.0, order=3),
+    "fine": dict(cell=1 / 32, wall=2.0, far=1.0, length=12.0, order=3),
+}
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """Sizes of an axisymmetric mesh [µm]"""
+    channel_radius: float
+    cell_radius: float
+    h_cell: float
+    h_wall: float
+    h_far: float
+    half_length: float
+    order: int = 2
+
+    @classmethod
+    def from_preset(cls, channel_radius: float, cell_radius: float,
+                    resolution: str = "medium") -> "MeshSpec":
+        p = PRESETS[resolution]
+        h_cell = p["cell"] * cell_radius
+        return cls(channel_radius=channel_radius, cell_radius=cell_radius,
+                   h_cell=h_cell, h_wall=min(p["wall"] * h_cell, p["far"]),
+                   h_far=p["far"], half_length=p["length"] * channel_radius,
+                   order=p["order"])
+
+
+def axisymmetric_mesh(spec: MeshSpec):
+    """NGSolve mesh with materials "fluid" and "cell" and boundaries
+    "inlet", "outlet", "wall", "axis" and "interface"
+    """
+    from netgen.geom2d import SplineGeometry
+    import ngsolve
+    rc, r, L = spec.channel_radius, spec.cell_radius, spec.half_length
+    zw = min(3 * r, L / 2)  # wall refinement next to the cell
+    geo = SplineGeometry()
+    pts = [geo.AppendPoint(*xy) for xy in
+           [(-L, 0), (-r, 0), (0, r), (r, 0), (L, 0), (L, rc), (zw, rc),
+            (-zw, rc), (-L, rc)]]
+    ctrl = [geo.AppendPoint(-r, r), geo.AppendPoint(r, r)]
+    seg = [  # (kind, points, bc, left, right, maxh)
+        ("line", (0, 1), "axis", 1, 0, spec.h_far),
+        ("spline3", (1, "c0", 2), "interface", 1, 2, spec.h_cell),
+        ("spline3", (2, "c1", 3), "interface", 1, 2, spec.h_cell),
+        ("line", (3, 4), "axis", 1, 0, spec.h_far),
+        ("line", (4, 5), "outlet", 1, 0, spec.h_far),
+        ("line", (5, 6), "wall", 1, 0, spec.h_far),
+        ("line", (6, 7), "wall", 1, 0, spec.h_wall),
+        ("line", (7, 8), "wall", 1, 0, spec.h_far),
+        ("line", (8, 0), "inlet", 1, 0, spec.h_far),
+        ("line", (3, 1), "axis", 0, 2, spec.h_cell),
+    ]
+    for kind, ids, bc, left, right, maxh in seg:
+        idx = [ctrl[int(i[1])] if isinstance(i, str) else pts[i]
+               for i in ids]
+        geo.Append([kind, *idx], bc=bc, leftdomain=left, rightdomain=right,
+                   maxh=maxh)
+    geo.SetMaterial(1, "fluid")
+    geo.SetMaterial(2, "cell")
+    geo.SetDomainMaxH(2, spec.h_cell)
+    mesh = ngsolve.Mesh(geo.GenerateMesh(maxh=spec.h_far, grading=0.3))
+    mesh.Curve(spec.order)
+    return mesh

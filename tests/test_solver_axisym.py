@@ -1,0 +1,103 @@
+"""Axisymmetric steady FSI solver on coarse meshes (needs the solver extra)
+
+Independent references: Haberman & Sayre's rigid-sphere speed, the
+exact geometry of the undeformed sphere, volume conservation of an
+incompressible cell, the Newtonian limit of the power law, and the
+dimensional analysis behind Mietke's scaling.
+"""
+import json
+
+import numpy as np
+import pytest
+
+ng = pytest.importorskip("ngsolve")
+
+from dclab_hyperlut import cli  # noqa: E402
+from dclab_hyperlut.solver import Fluid, Scene, simulate  # noqa: E402
+from dclab_hyperlut.solver import run as solver_run  # noqa: E402
+from dclab_hyperlut.solver.axisym import AxisymmetricFSI  # noqa: E402
+
+NEWTONIAN = Fluid("newtonian", viscosity=6.0)
+
+
+def haberman_sayre(lam):
+    """Rigid sphere on the axis of Poiseuille flow: U / u_max"""
+    return (1 - 2 / 3 * lam**2 - 0.20217 * lam**5) / (1 - 0.75857 * lam**5)
+
+
+@pytest.mark.parametrize("lam", [0.2, 0.3, 0.4])
+def test_rigid_sphere_speed(lam):
+    rc = Scene().channel_radius
+    scene = Scene(radius=lam * rc, emodulus=1e6, fluid=NEWTONIAN,
+                  resolution="coarse")
+    res = simulate(scene)
+    assert res.converged
+    u_max = 2 * 0.04e-9 / (np.pi * (rc * 1e-6)**2)  # [m/s]
+    # Haberman-Sayre (lag coefficient without its lambda^10 term) is
+    # accurate to about 1 % at lambda = 0.6, better below
+    assert res.cell_speed / u_max == pytest.approx(haberman_sayre(lam),
+                                                   rel=5e-3)
+
+
+def test_undeformed_geometry_is_a_sphere():
+    scene = Scene(radius=5.0, resolution="coarse")
+    model = AxisymmetricFSI(scene)
+    obs = solver_run.measure(model)
+    assert obs.deform < 1e-8
+    assert obs.volume == pytest.approx(4 / 3 * np.pi * 5.0**3, rel=1e-6)
+    assert obs.area_um == pytest.approx(np.pi * 25, rel=1e-6)
+    assert obs.inert_ratio == pytest.approx(1, abs=1e-6)
+
+
+def test_volume_conserved_and_deformed():
+    res = simulate(Scene(radius=6.0, emodulus=2.0, resolution="coarse"))
+    assert res.converged, res.reason
+    assert res.volume == pytest.approx(4 / 3 * np.pi * 6.0**3, rel=1e-4)
+    assert 0.005 < res.deform < 0.05
+    assert res.inert_ratio > 1  # elongated along the flow
+    assert res.strain_along > 0
+
+
+def test_power_law_n1_equals_newtonian():
+    kw = dict(radius=5.0, emodulus=3.0, resolution="coarse")
+    newt = simulate(Scene(fluid=NEWTONIAN, **kw))
+    pl = simulate(Scene(fluid=Fluid("power-law", m=0.006, n=1.0), **kw))
+    assert newt.converged and pl.converged
+    assert pl.deform == pytest.approx(newt.deform, rel=1e-8)
+    assert pl.cell_speed == pytest.approx(newt.cell_speed, rel=1e-10)
+
+
+def test_dimensional_analysis_scaling():
+    """Same E W^3/(eta Q) and r/W: same D and A/W^2 (Newtonian)"""
+    a = simulate(Scene(channel_width=20, flow_rate=0.04, radius=5.0,
+                       emodulus=2.0, fluid=NEWTONIAN, resolution="coarse"))
+    b = simulate(Scene(channel_width=30, flow_rate=0.09, radius=7.5,
+                       emodulus=2.0 * (0.09 / 30**3) / (0.04 / 20**3),
+                       fluid=NEWTONIAN, resolution="coarse"))
+    assert a.converged and b.converged
+    # the far-field element size is fixed in um, so the meshes are only
+    # nearly similar: agreement within the discretisation error
+    assert b.deform == pytest.approx(a.deform, rel=2e-3)
+    assert b.area_um / 30**2 == pytest.approx(a.area_um / 20**2, rel=1e-4)
+
+
+def test_not_converged_is_reported(monkeypatch):
+    monkeypatch.setattr(solver_run, "MIN_STEP", 0.3)
+    res = simulate(Scene(radius=7.82, emodulus=0.7, resolution="coarse"))
+    assert not res.converged
+    assert "continuation stalled" in res.reason
+    assert res.deform is None and res.area_um is None
+
+
+def test_simulate_cli_json(capsys):
+    code = cli.main(["simulate", "--radius", "4", "--emodulus", "5",
+                     "--resolution", "coarse", "--json"])
+    out = capsys.readouterr().out.strip().splitlines()
+    assert code == 0 and len(out) == 1
+    rec = json.loads(out[0])
+    for key in ("deform", "area_um", "volume", "inert_ratio", "cell_speed",
+                "converged", "seconds"):
+        assert key in rec
+    assert rec["converged"] is True
+    assert 0.1 < rec["cell_speed"] < 0.25  # m/s
+    assert cli.main(["simulate", "--geometry", "square"]) == 1
