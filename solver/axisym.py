@@ -80,7 +80,8 @@ class AxisymmetricFSI:
         Mesh sizes (default: the scene's resolution preset)
     """
 
-    def __init__(self, scene: Scene, spec: MeshSpec | None = None):
+    def __init__(self, scene: Scene, spec: MeshSpec | None = None,
+                 interface=None, reference_map=None):
         import ngsolve as ng
         if scene.geometry != "cylinder":
             raise ValueError("AxisymmetricFSI needs geometry 'cylinder'")
@@ -89,8 +90,15 @@ class AxisymmetricFSI:
         self.units = flow_units(scene)
         self.spec = spec or MeshSpec.from_preset(
             scene.channel_radius, scene.radius, scene.resolution)
-        self.mesh = axisymmetric_mesh(self.spec)
+        #: contour t -> (z, r) of this mesh's cell (None: the sphere)
+        self.interface = interface
+        self.mesh = axisymmetric_mesh(self.spec, interface)
         mesh = self.mesh
+        #: position of each point of the cell in the stress-free sphere
+        #: (nodal P2 on the cell; None: the mesh is the stress-free state)
+        self.reference_map = None
+        if reference_map is not None:
+            self.reference_map = reference_map(mesh)
         V = ng.VectorH1(mesh, order=2, definedon="fluid",
                         dirichletx="wall|inlet|interface",
                         dirichlety="wall|inlet|interface|axis|outlet")
@@ -142,25 +150,35 @@ class AxisymmetricFSI:
             rel = uu - U * ng.CF((1, 0))  # velocity relative to the cell
             fluid += self.units["rho"] * ng.InnerProduct(gu * rel, w) * J * R
         mu = self._mu
+        # the stress-free sphere X relative to this mesh: F0 = dX^-1/dx
+        if self.reference_map is not None:
+            Xm = self.reference_map
+            F0 = ng.Inv(ng.Grad(Xm))
+            F0tt = R / Xm[1]
+        else:
+            F0, F0tt = ng.Id(2), ng.CF(1)
+        J0 = ng.Det(F0) * F0tt
+        Ft = F * F0  # deformation gradient from the stress-free sphere
+        Fttt = Ftt * F0tt
+        Jt = ng.Det(Ft) * Fttt
+        Ftinv = ng.Inv(Ft)
         if sc.material == "neo-hookean":
-            FinvT = Finv.trans
-            P = mu * (F - FinvT) + ps * J * FinvT
-            Ptt = mu * (Ftt - 1 / Ftt) + ps * J / Ftt
-            vol = J - 1
+            P = mu * (Ft - Ftinv.trans) + ps * Jt * Ftinv.trans
+            Ptt = mu * (Fttt - 1 / Fttt) + ps * Jt / Fttt
         else:
             # linear elastic law in the Green-Lagrange strain (Saint
             # Venant-Kirchhoff): the small-strain law to first order, with
             # the pressure geometrically exact, so that the ambient fluid
             # pressure (arbitrary level) causes no spurious strain
-            FinvT = Finv.trans
-            E2 = 0.5 * (F.trans * F - ng.Id(2))
-            P = 2 * mu * F * E2 + ps * J * FinvT
-            Ptt = mu * Ftt * (Ftt * Ftt - 1) + ps * J / Ftt
-            vol = J - 1
+            E2 = 0.5 * (Ft.trans * Ft - ng.Id(2))
+            P = 2 * mu * Ft * E2 + ps * Jt * Ftinv.trans
+            Ptt = mu * Fttt * (Fttt * Fttt - 1) + ps * Jt / Fttt
+        vol = Jt - 1
         if sc.bulk_modulus:
             vol = vol - ps / (sc.bulk_modulus * 1e3)
-        solid = (ng.InnerProduct(P, ng.Grad(e)) + Ptt * e[1] / R
-                 + qs * vol) * R
+        # pulled back from the sphere: dX_r-weighted = R dx / J0
+        solid = (ng.InnerProduct(P * F0.trans, ng.Grad(e))
+                 + Ptt * F0tt * e[1] / R + qs * vol) * R / J0
         h = ng.specialcf.mesh_size
         ext = EXTENSION_WEIGHT * mu * self.units["rc"] \
             * (self.spec.h_cell / h)**2 \
@@ -187,7 +205,7 @@ class AxisymmetricFSI:
 
     # --- solve ----------------------------------------------------------
     def newton(self, tol: float = 1e-9, maxit: int = 25,
-               rtol: float = 1e-11) -> NewtonReport:
+               rtol: float = 1e-11, freedofs=None) -> NewtonReport:
         """Newton's method with UMFPACK; converged when the update is
         below `tol` relative to the solution, or the residual (free
         degrees of freedom) dropped below `rtol` times its initial value
@@ -196,7 +214,7 @@ class AxisymmetricFSI:
         vec = self.gf.vec
         res = vec.CreateVector()
         du = vec.CreateVector()
-        free = self.X.FreeDofs()
+        free = self.X.FreeDofs() if freedofs is None else freedofs
         proj = ng.Projector(free, True)
         r0 = None
 
@@ -215,6 +233,15 @@ class AxisymmetricFSI:
             inv = self.a.mat.Inverse(free, inverse="umfpack")
             du.data = inv * res
             vec.data -= du
+            # backtracking: halve the step while the residual explodes
+            lam = 1.0
+            while lam > 1 / 64:
+                trial = residual()
+                if math.isfinite(trial) and trial < 10 * rnorm:
+                    break
+                lam /= 2
+                vec.data += lam * du
+            du.data *= lam
             step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
             if not math.isfinite(step):
                 return NewtonReport(False, it, float("nan"), "NaN in Newton")
@@ -224,6 +251,14 @@ class AxisymmetricFSI:
                 return NewtonReport(True, it, residual() / r0)
         return NewtonReport(False, maxit, residual() / r0,
                             f"no convergence in {maxit} Newton steps")
+
+    def flow_dofs(self):
+        """Free degrees of freedom of the flow (u, p) alone"""
+        free = self.ng.BitArray(self.X.FreeDofs())
+        start = self.X.components[0].ndof + self.X.components[1].ndof
+        for i in range(start, self.X.ndof):
+            free[i] = False
+        return free
 
     def set_emodulus(self, emodulus: float) -> None:
         """Young's modulus [kPa] of the next solve"""

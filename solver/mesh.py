@@ -42,23 +42,41 @@ class MeshSpec:
                    order=p["order"])
 
 
-def axisymmetric_mesh(spec: MeshSpec):
+def axisymmetric_mesh(spec: MeshSpec, interface=None):
     """NGSolve mesh with materials "fluid" and "cell" and boundaries
     "inlet", "outlet", "wall", "axis" and "interface"
+
+    Parameters
+    ----------
+    spec
+        Mesh sizes
+    interface
+        The cell's contour as a function t -> (z, r) on [0, 1], from the
+        rear axis point (t = 0) to the front axis point (t = 1); default:
+        the undeformed sphere, drawn with exact rational arcs
     """
     from netgen.geom2d import SplineGeometry
     import ngsolve
     rc, r, L = spec.channel_radius, spec.cell_radius, spec.half_length
     zw = min(3 * r, L / 2)  # wall refinement next to the cell
+    z_rear, z_front = -r, r
+    if interface is not None:
+        z_rear, z_front = interface(0.0)[0], interface(1.0)[0]
     geo = SplineGeometry()
     pts = [geo.AppendPoint(*xy) for xy in
-           [(-L, 0), (-r, 0), (0, r), (r, 0), (L, 0), (L, rc), (zw, rc),
-            (-zw, rc), (-L, rc)]]
-    ctrl = [geo.AppendPoint(-r, r), geo.AppendPoint(r, r)]
+           [(-L, 0), (z_rear, 0), (0, r), (z_front, 0), (L, 0), (L, rc),
+            (zw, rc), (-zw, rc), (-L, rc)]]
+    if interface is None:
+        ctrl = [geo.AppendPoint(-r, r), geo.AppendPoint(r, r)]
+        cell = [("spline3", (1, "c0", 2), "interface", 1, 2, spec.h_cell),
+                ("spline3", (2, "c1", 3), "interface", 1, 2, spec.h_cell)]
+    else:
+        geo.AddCurve(interface, leftdomain=1, rightdomain=2,
+                     bc="interface", maxh=spec.h_cell)
+        cell = []
     seg = [  # (kind, points, bc, left, right, maxh)
         ("line", (0, 1), "axis", 1, 0, spec.h_far),
-        ("spline3", (1, "c0", 2), "interface", 1, 2, spec.h_cell),
-        ("spline3", (2, "c1", 3), "interface", 1, 2, spec.h_cell),
+        *cell,
         ("line", (3, 4), "axis", 1, 0, spec.h_far),
         ("line", (4, 5), "outlet", 1, 0, spec.h_far),
         ("line", (5, 6), "wall", 1, 0, spec.h_far),

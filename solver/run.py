@@ -30,6 +30,13 @@ MIN_STEP = 0.01
 #: Newton steps per continuation step before the step is halved
 NEWTON_MAXIT = 12
 
+#: Remesh in the current configuration when the smallest Jacobian of
+#: the fluid mesh motion drops below this (see :mod:`.remesh`)
+REMESH_JACOBIAN = 0.7
+
+#: Largest number of remeshings in one run
+MAX_REMESH = 40
+
 
 @dataclass
 class RunResult:
@@ -44,6 +51,8 @@ class RunResult:
     seconds: float = 0.0
     emodulus_reached: float = float("nan")
     continuation_steps: int = 0
+    remeshings: int = 0
+    remesh_failures: int = 0
     min_mesh_jacobian: float = float("nan")
     cell_speed: float | None = None  # [m/s], lab frame
     area_um: float | None = None
@@ -88,6 +97,7 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
     """
     import ngsolve as ng
     from .axisym import AxisymmetricFSI
+    from .remesh import remesh
     if scene.geometry != "cylinder":
         raise NotImplementedError(
             "The square channel is not implemented yet (issue #5); use "
@@ -141,6 +151,25 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
             history = history[-1:] + [(1 / e_now,
                                        vec.FV().NumPy().copy())]
             log_step = min(log_step * 1.5, math.log(MAX_STEP_RATIO))
+            if (e_now > scene.emodulus * (1 + 1e-12)
+                    and model.min_jacobian() < REMESH_JACOBIAN
+                    and result.remeshings < MAX_REMESH):
+                try:
+                    new = remesh(model)
+                    rep = new.newton(maxit=20)
+                except Exception as exc:
+                    from .axisym import NewtonReport
+                    rep = NewtonReport(False, 0, float("nan"), str(exc))
+                if not rep.converged:
+                    # keep the old mesh; the continuation goes on with it
+                    # (and stops where it tangles)
+                    result.remesh_failures += 1
+                    continue
+                model = new
+                vec = model.gf.vec
+                result.remeshings += 1
+                result.ndof = model.X.ndof
+                history = [(1 / e_now, vec.FV().NumPy().copy())]
             continue
         vec.FV().NumPy()[:] = history[-1][1]
         log_step /= 2
@@ -154,6 +183,20 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
             result.continuation_steps = steps
             result.seconds = time.perf_counter() - t0
             return result
+    # a final state on a degenerate fluid mesh is re-solved on a fresh one
+    if (model.min_jacobian() < REMESH_JACOBIAN
+            and result.remeshings < MAX_REMESH):
+        try:
+            new = remesh(model)
+            final = new.newton(maxit=20)
+        except Exception:  # keep the converged state on the old mesh
+            final = None
+        if final is not None and final.converged:
+            model, rep = new, final
+            result.remeshings += 1
+            result.ndof = model.X.ndof
+        else:
+            result.remesh_failures += 1
     result.converged = True
     result.residual = rep.residual
     result.iterations = rep.iterations
@@ -172,15 +215,10 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
 def measure(model):
     """Shape observables of the current state of an AxisymmetricFSI"""
     import ngsolve as ng
+    from .remesh import deformed_contour
     mesh = model.mesh
     d = model.gf.components[2]
-    r = model.scene.radius
-    theta = np.linspace(0, np.pi, CONTOUR_POINTS)
-    zr = np.column_stack([-r * np.cos(theta), r * np.sin(theta)])
-    zr[:, 1] = np.clip(zr[:, 1], 0, None)
-    disp = np.array([d(mesh(float(z), float(y))) for z, y in zr])
-    disp[0, 1] = disp[-1, 1] = 0  # on the axis
-    half = zr + disp
+    half = deformed_contour(model, np.linspace(0, 1, CONTOUR_POINTS))
     mesh.SetDeformation(d)
     try:
         cell = mesh.Materials("cell")
@@ -191,5 +229,5 @@ def measure(model):
                                           order=8)
     finally:
         mesh.UnsetDeformation()
-    return shape_observables(half, r, area_exact=area,
+    return shape_observables(half, model.scene.radius, area_exact=area,
                              perimeter_exact=perim, volume=volume)
