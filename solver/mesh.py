@@ -9,6 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+#: Rational quadratic segments of a deformed interface
+INTERFACE_SEGMENTS = 96
+
 #: Mesh presets: element size on and in the cell (fraction of the cell
 #: radius), on the wall next to the cell (multiple of the cell size), far
 #: away [µm], channel half length (multiple of the channel radius),
@@ -51,9 +56,12 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
     spec
         Mesh sizes
     interface
-        The cell's contour as a function t -> (z, r) on [0, 1], from the
-        rear axis point (t = 0) to the front axis point (t = 1); default:
-        the undeformed sphere, drawn with exact rational arcs
+        The cell's contour as a spline t -> (z, r) on [0, 1] (e.g. a
+        ``scipy.interpolate.CubicSpline``, called with ``nu=1`` for the
+        tangent), from the rear axis point (t = 0) to the front axis point
+        (t = 1), drawn as :const:`INTERFACE_SEGMENTS` rational quadratic
+        segments (netgen's Python-callback curves are not thread safe);
+        default: the undeformed sphere, drawn with exact rational arcs
     """
     from netgen.geom2d import SplineGeometry
     import ngsolve
@@ -61,7 +69,7 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
     zw = min(3 * r, L / 2)  # wall refinement next to the cell
     z_rear, z_front = -r, r
     if interface is not None:
-        z_rear, z_front = interface(0.0)[0], interface(1.0)[0]
+        z_rear, z_front = float(interface(0.0)[0]), float(interface(1.0)[0])
     geo = SplineGeometry()
     pts = [geo.AppendPoint(*xy) for xy in
            [(-L, 0), (z_rear, 0), (0, r), (z_front, 0), (L, 0), (L, rc),
@@ -71,9 +79,29 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
         cell = [("spline3", (1, "c0", 2), "interface", 1, 2, spec.h_cell),
                 ("spline3", (2, "c1", 3), "interface", 1, 2, spec.h_cell)]
     else:
-        geo.AddCurve(interface, leftdomain=1, rightdomain=2,
-                     bc="interface", maxh=spec.h_cell)
         cell = []
+        t = np.linspace(0, 1, INTERFACE_SEGMENTS + 1)
+        pos = np.asarray(interface(t))
+        pos[[0, -1], 1] = 0.0
+        tan = np.asarray(interface(t, 1))
+        ids = [pts[1]] + [geo.AppendPoint(*map(float, p))
+                          for p in pos[1:-1]] + [pts[3]]
+        for k in range(INTERFACE_SEGMENTS):
+            a, b = pos[k], pos[k + 1]
+            ta, tb = tan[k], tan[k + 1]
+            # control point: intersection of the end tangents
+            mat = np.column_stack([ta, -tb])
+            try:
+                s_a, _ = np.linalg.solve(mat, b - a)
+                ctrl_pt = a + s_a * ta
+                if not (0 < s_a * np.linalg.norm(ta)
+                        < 2 * np.linalg.norm(b - a)):
+                    raise np.linalg.LinAlgError
+            except np.linalg.LinAlgError:
+                ctrl_pt = 0.5 * (a + b)
+            c = geo.AppendPoint(*map(float, ctrl_pt))
+            geo.Append(["spline3", ids[k], c, ids[k + 1]], bc="interface",
+                       leftdomain=1, rightdomain=2, maxh=spec.h_cell)
     seg = [  # (kind, points, bc, left, right, maxh)
         ("line", (0, 1), "axis", 1, 0, spec.h_far),
         *cell,

@@ -38,7 +38,7 @@ def interface_reference_points(model, t: np.ndarray) -> np.ndarray:
         theta = np.pi * np.asarray(t)
         pts = np.column_stack([-r * np.cos(theta), r * np.sin(theta)])
     else:
-        pts = np.array([model.interface(float(ti)) for ti in t])
+        pts = np.asarray(model.interface(np.asarray(t, dtype=float)))
     pts[:, 1] = np.clip(pts[:, 1], 0, None)
     return pts
 
@@ -98,11 +98,7 @@ def remesh(model):
     from .axisym import AxisymmetricFSI
     t = np.linspace(0, 1, CONTOUR_SAMPLES)
     contour = deformed_contour(model, t)
-    spline = CubicSpline(t, contour, axis=0)
-
-    def interface(s: float):
-        z, r = spline(min(max(s, 0.0), 1.0))
-        return float(z), float(max(r, 0.0))
+    interface = CubicSpline(t, contour, axis=0)
 
     # reference map on a grid over the deformed cell (plus a margin)
     r0 = model.scene.radius

@@ -32,10 +32,14 @@ NEWTON_MAXIT = 12
 
 #: Remesh in the current configuration when the smallest Jacobian of
 #: the fluid mesh motion drops below this (see :mod:`.remesh`)
-REMESH_JACOBIAN = 0.7
+REMESH_JACOBIAN = 0.6
 
 #: Largest number of remeshings in one run
 MAX_REMESH = 40
+
+#: A final state whose fluid mesh motion has a smaller Jacobian is not
+#: trusted (degenerate or inverted elements)
+MIN_VALID_JACOBIAN = 0.25
 
 
 @dataclass
@@ -197,6 +201,16 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
             result.ndof = model.X.ndof
         else:
             result.remesh_failures += 1
+    result.min_mesh_jacobian = model.min_jacobian()
+    if result.min_mesh_jacobian < MIN_VALID_JACOBIAN:
+        result.reason = (f"the fluid mesh degenerated (smallest Jacobian "
+                         f"{result.min_mesh_jacobian:.2f}) and remeshing "
+                         "failed")
+        result.residual = rep.residual
+        result.emodulus_reached = e_now
+        result.continuation_steps = steps
+        result.seconds = time.perf_counter() - t0
+        return result
     result.converged = True
     result.residual = rep.residual
     result.iterations = rep.iterations
