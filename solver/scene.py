@@ -9,18 +9,19 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
+from ..table import Fluid as TableFluid, Geometry, Material
+
 #: Equivalent-cylinder factor: radius = 1.094 W/2 (same hydraulic
 #: resistance as the square duct; Mietke 2015, dclab)
 CYLINDER_FACTOR = 1.094
 
-Geometry = Literal["cylinder", "square"]
-Material = Literal["neo-hookean", "linear-elastic"]
 Resolution = Literal["coarse", "medium", "fine"]
 
 
 @dataclass(frozen=True)
-class Fluid:
-    """Fluid of the scene
+class Fluid(TableFluid):
+    """Fluid of the scene: a table's fluid plus the power law's
+    regularisation; the default is the seed paper's 0.6 % MC-PBS
 
     Parameters
     ----------
@@ -39,7 +40,6 @@ class Fluid:
         rate vanishes (on the axis, at stagnation points)
     """
     model: Literal["newtonian", "power-law"] = "power-law"
-    viscosity: float | None = None
     m: float | None = 0.4057
     n: float | None = 0.6039
     shear_rate_min: float = 10.0
