@@ -16,11 +16,11 @@ reference configuration (ALE):
   with the displacement test function as well (variationally
   consistent, no interface stress recovery).
 
-Internal units: µm, ms, Pa (so velocities are µm/ms = mm/s and
-viscosities Pa ms = mPa s... times 1e3: 6 mPa s = 6e-3 Pa s = 6 Pa ms).
-The formulation and its limits are described in
-``../shared/notes/fem-feasibility.md``; the mesh tangles at D of about
-0.05 (the issue's cure is pending).
+Internal units: µm, ms, Pa (velocities in µm/ms = mm/s, viscosities in
+Pa ms = mPa s). The formulation is that of the feasibility prototype
+(``../shared/notes/fem-feasibility.md``); its fluid mesh tangles at D of
+about 0.03-0.05, which :mod:`.remesh` cures by remeshing (the model then
+carries a reference map to the stress-free sphere).
 """
 from __future__ import annotations
 
@@ -57,9 +57,7 @@ def flow_units(scene: Scene) -> dict:
     mean = q / (math.pi * rc**2)
     fl = scene.fluid
     if fl.model == "newtonian":
-        consistency, n = fl.viscosity, 1.0  # mPa s = Pa ms... see below
-        # viscosity [mPa s] = 1e-3 Pa s = 1 Pa ms
-        consistency = fl.viscosity
+        consistency, n = fl.viscosity, 1.0  # [mPa s] = [Pa ms]
     else:
         # eta [Pa s] = m gamma[1/s]^(n-1) -> eta [Pa ms] = m 1e3^n g^(n-1)
         consistency, n = fl.m * 1e3**fl.n, fl.n
