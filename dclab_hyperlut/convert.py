@@ -28,7 +28,8 @@ import numpy as np
 
 from ._version import __version__
 from .catalog import default_lut, load_table
-from .dataset import DEFAULT_VISC_MODEL, resolve_settings
+from .dataset import (DEFAULT_VISC_MODEL, require_features,
+                      resolve_settings)
 from .errors import DatasetError, describe_error
 from .table import file_digest
 from .viscosity import PowerLaw
@@ -313,10 +314,7 @@ def _write_output(path_in: pathlib.Path, tmp: pathlib.Path,
         with dclab.new_dataset(path_in) as ds:
             if len(ds) == 0:
                 raise DatasetError("empty measurement (0 events)")
-            for feat in ("area_um", "deform"):
-                if feat not in ds:
-                    raise DatasetError(f"the measurement has no '{feat}' "
-                                       "feature")
+            require_features(ds)
             kw = resolve_settings(
                 ds, lut_data=settings.lut,
                 medium=settings.medium_argument(),

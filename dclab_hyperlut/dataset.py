@@ -30,6 +30,13 @@ def _config(ds, section: str, key: str):
         return None
 
 
+def require_features(ds, features=("area_um", "deform")) -> None:
+    """Raise :class:`DatasetError` naming the first missing feature"""
+    for feat in features:
+        if feat not in ds:
+            raise DatasetError(f"the measurement has no '{feat}' feature")
+
+
 def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
                      visc_model=None, channel_width=None, flow_rate=None,
                      px_um=None) -> dict[str, Any]:
@@ -147,10 +154,7 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
                           channel_width=channel_width, flow_rate=flow_rate,
                           px_um=px_um)
     kw.pop("temperature_source")
-    for feat in ("area_um", "deform"):
-        if feat not in ds:
-            raise DatasetError(f"{getattr(ds, 'path', 'dataset')}: feature "
-                               f"'{feat}' is not available!")
+    require_features(ds)
     return get_emodulus(deform=np.asarray(ds["deform"]),
                         area_um=np.asarray(ds["area_um"]),
                         extrapolate=extrapolate, method=method, **kw)
