@@ -1,0 +1,241 @@
+"""A look-up table from a campaign's run store
+
+``build_table(store)`` takes the converged runs of one campaign (one
+scene apart from radius and modulus), cleans them (:mod:`.cleaning`),
+and writes a :class:`dclab_hyperlut.table.LookupTable` with the records
+``area_um``, ``deform``, ``emodulus``, ``volume``, ``inert_ratio``,
+``cell_speed`` and ``radius`` to ``lut_data/<identifier>.h5``.
+
+Identifiers follow dclab's pattern material-dimension-method-year
+(``HE-2D-FEM-22``) with the method "NGS" (NGSolve), so that they clash
+with none of dclab's: ``HE-2D-NGS-26`` for the cylinder and
+``HE-3D-NGS-26`` for the square channel (``LE-...`` for a linear-elastic
+material).
+
+The reference viscosity of the table (dclab's ``fluid_viscosity``, the
+η_LUT of Mietke scaling) is the fluid's viscosity for a Newtonian fluid
+and, for a power law, its apparent viscosity at the wall shear rate of
+the square channel at the table's width and flow rate
+(:meth:`dclab_hyperlut.viscosity.PowerLaw.apparent_viscosity`, dclab's
+definition for buyukurganci-2022): 6.056 mPa s for the seed fluid at
+20 µm and 0.04 µL/s, the value dclab's HE-2D-FEM-22 and HE-3D-FEM-22
+carry rounded to 6.0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import datetime
+import json
+import os
+import pathlib
+import re
+
+import pandas as pd
+
+from .._version import __version__
+from ..table import Fluid as TableFluid, LookupTable
+from ..viscosity import PowerLaw
+from .cleaning import CleaningReport, clean_runs
+from .scene import Fluid, Scene
+from .store import family_key, read_runs, scene_from_dict
+
+#: Columns of the table's records
+RECORD_COLUMNS = ("area_um", "deform", "emodulus", "volume", "inert_ratio",
+                  "cell_speed", "radius")
+
+#: Fewest valid (converged, cleaned) runs a table is built from
+MIN_VALID_RUNS = 20
+
+#: dclab's pattern: material-dimension-method-year
+IDENTIFIER_PATTERN = re.compile(
+    r"^(?P<material>HE|LE)-(?P<dim>2D|3D)-(?P<method>[A-Z][A-Za-z0-9]*)"
+    r"-(?P<year>\d{2})$")
+
+#: Method and year of the default identifiers
+METHOD, YEAR = "NGS", "26"
+
+_MATERIAL = {"neo-hookean": "HE", "linear-elastic": "LE"}
+_DIMENSION = {"cylinder": "2D", "square": "3D"}
+
+
+@dataclass
+class BuiltTable:
+    """Outcome of :func:`build_table`
+
+    Attributes
+    ----------
+    table
+        The table written
+    path
+        Its HDF5 file
+    report
+        What the cleaning removed
+    counts
+        Runs stored, converged and valid (in the table)
+    """
+    table: LookupTable
+    path: pathlib.Path
+    report: CleaningReport
+    counts: dict
+
+
+def default_identifier(scene: Scene) -> str:
+    """``HE-2D-NGS-26`` (cylinder), ``HE-3D-NGS-26`` (square), ``LE-...``
+    for a linear-elastic material"""
+    return (f"{_MATERIAL[scene.material]}-{_DIMENSION[scene.geometry]}-"
+            f"{METHOD}-{YEAR}")
+
+
+def check_identifier(identifier: str, scene: Scene) -> None:
+    """Raise ValueError unless `identifier` follows dclab's pattern,
+    names the scene's material and geometry and is not dclab's"""
+    from dclab.features.emodulus.load import get_internal_lut_names_dict
+    match = IDENTIFIER_PATTERN.match(identifier)
+    if not match:
+        raise ValueError(
+            f"The identifier {identifier!r} does not follow dclab's pattern "
+            "material-dimension-method-year, e.g. 'HE-2D-NGS-26'!")
+    if identifier in get_internal_lut_names_dict():
+        raise ValueError(f"{identifier!r} is one of dclab's built-in tables; "
+                         "choose another identifier!")
+    if match["material"] != _MATERIAL[scene.material]:
+        raise ValueError(f"{identifier!r} does not match the material "
+                         f"{scene.material!r} (prefix "
+                         f"{_MATERIAL[scene.material]})!")
+    if match["dim"] != _DIMENSION[scene.geometry]:
+        raise ValueError(f"{identifier!r} does not match the geometry "
+                         f"{scene.geometry!r} ({_DIMENSION[scene.geometry]})!")
+
+
+def reference_viscosity(fluid: Fluid | TableFluid, channel_width: float,
+                        flow_rate: float) -> float:
+    """The table's reference viscosity for Mietke scaling [mPa s]
+
+    Parameters
+    ----------
+    fluid
+        The fluid of the runs
+    channel_width
+        Channel width [µm]
+    flow_rate
+        Flow rate [µL/s]
+    """
+    if fluid.model == "newtonian":
+        return float(fluid.viscosity)
+    return float(PowerLaw(fluid.m, fluid.n).apparent_viscosity(
+        channel_width, flow_rate))
+
+
+def _campaign_runs(runs: pd.DataFrame, scene: Scene | None) -> pd.DataFrame:
+    """The runs of one campaign (family)"""
+    if scene is not None:
+        return runs[runs["family"] == family_key(scene)]
+    families = runs["family"].unique()
+    if len(families) > 1:
+        lines = []
+        for fam in families:
+            sc = scene_from_dict(runs["scene"][runs["family"] == fam].iloc[0])
+            lines.append(f"  {sc.geometry}, {sc.channel_width:g} um, "
+                         f"{sc.flow_rate:g} uL/s, {sc.fluid.describe()}, "
+                         f"{sc.material}, {sc.resolution}: "
+                         f"{int((runs['family'] == fam).sum())} runs")
+        raise ValueError("The store holds runs of several scenes; choose "
+                         "one with `scene`:\n" + "\n".join(lines))
+    return runs
+
+
+def build_table(store_path: str | os.PathLike,
+                identifier: str | None = None,
+                output: str | os.PathLike | None = None,
+                scene: Scene | None = None,
+                min_runs: int = MIN_VALID_RUNS,
+                **cleaning) -> BuiltTable:
+    """Build a look-up table from the converged runs of a store
+
+    Parameters
+    ----------
+    store_path
+        The run store (:mod:`.store`)
+    identifier
+        Table identifier (default :func:`default_identifier`)
+    output
+        HDF5 file (default ``lut_data/<identifier>.h5`` of the installed
+        package, where ``import dclab_hyperlut`` registers it)
+    scene
+        The campaign's scene (radius and modulus ignored), needed when
+        the store holds several
+    min_runs
+        Fewest valid runs to build from
+    **cleaning
+        Passed to :func:`.cleaning.clean_runs` (model, degree,
+        threshold, atol, deform_min, seed)
+
+    Returns
+    -------
+    built
+        The table, its file, the cleaning report and the run counts
+
+    Raises
+    ------
+    ValueError
+        Fewer than `min_runs` valid runs, several scenes in the store
+        without `scene`, or a bad identifier
+    """
+    runs = _campaign_runs(read_runs(store_path), scene)
+    if not len(runs):
+        raise ValueError(f"The store '{store_path}' holds no runs"
+                         + (" of this scene" if scene is not None else "")
+                         + "!")
+    scene = scene_from_dict(runs["scene"].iloc[0])
+    identifier = identifier or default_identifier(scene)
+    check_identifier(identifier, scene)
+    converged = runs[runs["converged"].astype(bool)]
+    cleaned, report = clean_runs(converged, **cleaning)
+    counts = {"stored": int(len(runs)), "converged": int(len(converged)),
+              "valid": int(len(cleaned))}
+    if len(cleaned) < min_runs:
+        raise ValueError(
+            f"Only {len(cleaned)} valid runs in '{store_path}' ({len(runs)} "
+            f"stored, {len(converged)} converged, {len(report.removed)} "
+            f"removed by the cleaning); a table needs at least {min_runs}.")
+    records = (cleaned.sort_values(["emodulus", "radius"])
+               .loc[:, list(RECORD_COLUMNS)].reset_index(drop=True)
+               .astype(float))
+    versions = [json.loads(v) or {} for v in cleaned["versions"]]
+    fluid = TableFluid(scene.fluid.model, viscosity=scene.fluid.viscosity,
+                       m=scene.fluid.m, n=scene.fluid.n)
+    base = scene.as_dict()
+    for key in ("radius", "emodulus"):
+        base.pop(key)
+    provenance = {
+        "software": "dclab-hyperlut",
+        "software_version": __version__,
+        "solver_versions": sorted({v.get("dclab-hyperlut", "?")
+                                   for v in versions}),
+        "ngsolve_version": ", ".join(sorted({v.get("ngsolve", "?")
+                                             for v in versions})),
+        "method": "steady monolithic ALE fluid-structure interaction, "
+                  "NGSolve (dclab_hyperlut.solver)",
+        "resolution": scene.resolution,
+        "runs_stored": counts["stored"],
+        "runs_converged": counts["converged"],
+        "runs_valid": counts["valid"],
+        "cleaning": report.summary(),
+        "scene": base,
+        "date": datetime.datetime.now(datetime.timezone.utc)
+                .strftime("%Y-%m-%d %H:%M:%S UTC"),
+    }
+    table = LookupTable(
+        identifier=identifier, records=records, geometry=scene.geometry,
+        channel_width=float(scene.channel_width),
+        flow_rate=float(scene.flow_rate), fluid=fluid,
+        reference_viscosity=reference_viscosity(
+            scene.fluid, scene.channel_width, scene.flow_rate),
+        material=scene.material, provenance=provenance, source="file")
+    if output is None:
+        from ..catalog import lut_data_dir
+        output = lut_data_dir() / f"{identifier}.h5"
+    output = pathlib.Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    path = table.to_hdf5(output)
+    return BuiltTable(table=table, path=path, report=report, counts=counts)
