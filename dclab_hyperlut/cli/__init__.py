@@ -10,11 +10,12 @@ import argparse
 import sys
 
 from .._version import __version__
-from . import (task_convert, task_example, task_luts, task_plot,
-               task_simulate)
+from . import (task_build_table, task_campaign, task_convert, task_example,
+               task_luts, task_plot, task_simulate)
 
 #: Commands in the order of ``--help``
-TASKS = [task_convert, task_plot, task_luts, task_example, task_simulate]
+TASKS = [task_convert, task_plot, task_luts, task_example, task_simulate,
+         task_campaign, task_build_table]
 
 
 def parser() -> argparse.ArgumentParser:

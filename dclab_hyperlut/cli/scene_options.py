@@ -1,0 +1,62 @@
+"""Scene options shared by ``simulate`` and ``campaign``"""
+from __future__ import annotations
+
+import argparse
+
+
+def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
+                        ) -> None:
+    """Add the options of a :class:`dclab_hyperlut.solver.Scene`
+
+    Parameters
+    ----------
+    ap
+        The command's parser
+    cell
+        Also ``--radius`` and ``--emodulus`` (one cell)
+    """
+    from ..solver.scene import Fluid, Scene
+    default = Scene()
+    ap.add_argument("--geometry", choices=["cylinder", "square"],
+                    default=default.geometry)
+    if cell:
+        ap.add_argument("--radius", type=float, default=default.radius,
+                        help="cell radius [um] (default %(default)s)")
+        ap.add_argument("--emodulus", type=float, default=default.emodulus,
+                        help="Young's modulus [kPa] (default %(default)s)")
+    ap.add_argument("--channel-width", type=float,
+                    default=default.channel_width,
+                    help="channel width [um] (default %(default)s)")
+    ap.add_argument("--flow-rate", type=float, default=default.flow_rate,
+                    help="flow rate [uL/s] (default %(default)s)")
+    fluid = ap.add_mutually_exclusive_group()
+    fluid.add_argument("--viscosity", type=float, metavar="MPA_S",
+                       help="Newtonian fluid of this viscosity [mPa s]")
+    fluid.add_argument("--power-law", type=float, nargs=2,
+                       metavar=("M", "N"),
+                       default=(Fluid().m, Fluid().n),
+                       help="power-law fluid, M [Pa s^n] and N (default "
+                            "%(default)s)")
+    ap.add_argument("--material", choices=["neo-hookean", "linear-elastic"],
+                    default=default.material)
+    ap.add_argument("--inertia", action="store_true",
+                    help="include the fluid's inertia")
+    ap.add_argument("--resolution", choices=["coarse", "medium", "fine"],
+                    default=default.resolution)
+
+
+def scene_from_args(args: argparse.Namespace):
+    """The :class:`dclab_hyperlut.solver.Scene` of the parsed options
+
+    Raises ValueError for an invalid scene.
+    """
+    from ..solver.scene import Fluid, Scene
+    fluid = (Fluid("newtonian", viscosity=args.viscosity)
+             if args.viscosity is not None else
+             Fluid("power-law", m=args.power_law[0], n=args.power_law[1]))
+    cell = {key: getattr(args, key) for key in ("radius", "emodulus")
+            if hasattr(args, key)}
+    return Scene(geometry=args.geometry, channel_width=args.channel_width,
+                 flow_rate=args.flow_rate, fluid=fluid,
+                 material=args.material, inertia=args.inertia,
+                 resolution=args.resolution, **cell)

@@ -1,0 +1,46 @@
+"""``dclab-hyperlut build-table``: a look-up table from a run store"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_parser(subparsers) -> None:
+    ap = subparsers.add_parser(
+        "build-table", help="build a look-up table from a run store",
+        description="Clean the converged runs of a campaign (D <= 5e-4 "
+                    "dropped, outliers by RANSAC polynomial regression), "
+                    "print what was removed, and write the table "
+                    "(default: lut_data/<identifier>.h5).")
+    ap.add_argument("store", metavar="STORE", help="run store (HDF5)")
+    ap.add_argument("--identifier", metavar="ID",
+                    help="table identifier (default HE-2D-NGS-26 for the "
+                         "cylinder, HE-3D-NGS-26 for the square channel)")
+    ap.add_argument("-o", "--output", metavar="FILE",
+                    help="HDF5 table (default lut_data/<identifier>.h5)")
+    ap.add_argument("--threshold", type=float, metavar="REL",
+                    help="relative outlier threshold on the deformation "
+                         "(default 0.05)")
+    ap.add_argument("--min-runs", type=int, metavar="N",
+                    help="fewest valid runs to build from (default 20)")
+    ap.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..solver.build_table import build_table
+    options = {"identifier": args.identifier, "output": args.output}
+    if args.threshold is not None:
+        options["threshold"] = args.threshold
+    if args.min_runs is not None:
+        options["min_runs"] = args.min_runs
+    try:
+        built = build_table(args.store, **options)
+    except (ValueError, OSError) as exc:
+        print(f"ERROR: {exc}", file=sys.stderr)
+        return 1
+    counts = built.counts
+    print(built.report.describe())
+    print(f"table {built.table.identifier}: {counts['valid']} records "
+          f"({counts['stored']} runs stored, {counts['converged']} "
+          f"converged), written to {built.path}")
+    return 0

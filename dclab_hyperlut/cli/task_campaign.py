@@ -1,0 +1,72 @@
+"""``dclab-hyperlut campaign``: the runs of a table, stored as they finish"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .scene_options import add_scene_arguments, scene_from_args
+
+EPILOG = """\
+Radii are equidistant in r^2, Young's moduli in E^(-1/2). Each finished
+run (converged or not) is appended to STORE (HDF5) at once; running the
+same command again resumes: runs in the store are skipped, and so are
+the moduli at and below a stalled continuation (--retry-failed runs
+them again). Build the table with 'dclab-hyperlut build-table STORE'.
+
+exit codes: 0 every planned run stored, 1 a radius failed (run again to
+resume it) or a bad scene, 2 bad command line.
+"""
+
+
+def add_parser(subparsers) -> None:
+    from ..solver import sampling
+    ap = subparsers.add_parser(
+        "campaign", help="simulate the runs of a table (solver extra)",
+        description="Simulate a cell at every radius and Young's modulus "
+                    "of the sampling, in parallel, one continuation per "
+                    "radius, and store every run as it finishes.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("store", metavar="STORE", help="run store (HDF5)")
+    for flag, default, metavar, what in (
+            ("--radii", sampling.NUM_RADII, "N", "number of radii"),
+            ("--emoduli", sampling.NUM_EMODULI, "N",
+             "number of Young's moduli"),
+            ("--r-min", sampling.R_MIN, "UM", "smallest radius [um]"),
+            ("--r-max", sampling.R_MAX, "UM", "largest radius [um]"),
+            ("--e-min", sampling.E_MIN, "KPA", "softest modulus [kPa]"),
+            ("--e-max", sampling.E_MAX, "KPA", "stiffest modulus [kPa]")):
+        ap.add_argument(flag, type=type(default), default=default,
+                        metavar=metavar,
+                        help=f"{what} (default {default:.4g})")
+    add_scene_arguments(ap, cell=False)
+    ap.add_argument("-j", "--jobs", type=int, metavar="N",
+                    help="local processes (default: number of cores)")
+    ap.add_argument("--scheduler", metavar="ADDRESS",
+                    help="Dask scheduler address, e.g. tcp://host:8786 "
+                         "(instead of local processes; extra distributed)")
+    for flag, what in (
+            ("--retry-failed", "run not-converged runs again"),
+            ("--contour", "store the contours (about 64 kB per run)"),
+            ("--no-progress", "no progress bar")):
+        ap.add_argument(flag, action="store_true", help=what)
+    ap.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..solver import campaign, sampling
+    try:
+        scene = scene_from_args(args)
+        radii = sampling.sample_radii(args.radii, args.r_min, args.r_max)
+        emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
+                                          args.e_max)
+        summary = campaign.run_campaign(
+            args.store, scene, radii, emoduli, executor=args.scheduler,
+            jobs=args.jobs, progress=not args.no_progress,
+            retry_failed=args.retry_failed, contour=args.contour)
+    except (ValueError, ImportError) as exc:
+        print(f"ERROR: {exc}", file=sys.stderr)
+        return 1
+    for error in summary.errors:
+        print(f"FAILED: {error}", file=sys.stderr)
+    print(summary.describe())
+    return 0 if not summary.errors else 1
