@@ -10,3 +10,9 @@ def simulate(*args, **kwargs):
     """See :func:`dclab_hyperlut.solver.run.simulate`"""
     from .run import simulate as _simulate
     return _simulate(*args, **kwargs)
+
+
+def continuation(*args, **kwargs):
+    """See :func:`dclab_hyperlut.solver.run.continuation`"""
+    from .run import continuation as _continuation
+    return _continuation(*args, **kwargs)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 import math
 import time
+from typing import Iterator
 
 import numpy as np
 
@@ -99,31 +100,92 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
         run's record (converged, residual, iterations, degrees of
         freedom, wall time, versions)
     """
+    *_, last = continuation(scene, [scene.emodulus], num_threads)
+    return last
+
+
+def continuation(scene: Scene, emoduli, num_threads: int = 1
+                 ) -> Iterator[RunResult]:
+    """Steady states of the cell of `scene` at several Young's moduli
+
+    One continuation from the nearly rigid cell down through `emoduli`
+    (the scene's own modulus is ignored); each result is yielded as soon
+    as its modulus is reached, so that a campaign stores it at once.
+
+    Parameters
+    ----------
+    scene
+        The scene; its modulus is replaced by each of `emoduli`
+    emoduli
+        Young's moduli [kPa], any order (solved from stiff to soft)
+    num_threads
+        NGSolve threads (keep 1 when running one process per core)
+
+    Yields
+    ------
+    result
+        One :class:`RunResult` per modulus, from the stiffest; when the
+        continuation stalls, the remaining moduli are yielded as not
+        converged with the reason. ``seconds`` is the time since the
+        previous result.
+    """
     import ngsolve as ng
-    from .axisym import AxisymmetricFSI
+    from .axisym import AxisymmetricFSI, NewtonReport
     from .remesh import remesh
     if scene.geometry != "cylinder":
         raise NotImplementedError(
             "The square channel is not implemented yet (issue #5); use "
             "geometry 'cylinder'.")
+    targets = sorted({float(e) for e in emoduli}, reverse=True)
+    if not targets or min(targets) <= 0:
+        raise ValueError(f"Young's moduli must be positive, got {emoduli}")
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
-    result = RunResult(scene=scene.as_dict(), converged=False,
-                       versions=_versions())
-    model = AxisymmetricFSI(scene)
-    result.ndof = model.X.ndof
-    vec = model.gf.vec
+    versions = _versions()
+    stats = {"remeshings": 0, "remesh_failures": 0, "steps": 0}
+
+    def blank(emod: float) -> RunResult:
+        res = RunResult(scene=scene.with_(emodulus=emod).as_dict(),
+                        converged=False, versions=versions,
+                        remeshings=stats["remeshings"],
+                        remesh_failures=stats["remesh_failures"],
+                        continuation_steps=stats["steps"])
+        res.ndof = model.X.ndof
+        return res
+
+    def failed(emod: float, reason: str, rep, e_now: float):
+        nonlocal t0
+        for e in [t for t in targets if t <= emod]:
+            res = blank(e)
+            res.reason = reason
+            res.residual = rep.residual
+            res.emodulus_reached = e_now
+            res.seconds = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            yield res
+
+    model = AxisymmetricFSI(scene.with_(emodulus=targets[0]))
 
     def solve(maxit=NEWTON_MAXIT):
         try:
             return model.newton(maxit=maxit)
         except Exception as exc:  # singular factorisation, NaN
-            from .axisym import NewtonReport
             return NewtonReport(False, 0, float("nan"),
                                 f"linear solve failed: {exc}")
 
+    def try_remesh():
+        """A fresh mesh of the current state, or None when that fails"""
+        try:
+            new = remesh(model)
+            rep = new.newton(maxit=20)
+        except Exception:
+            return None, None
+        if not rep.converged:
+            return None, None
+        return new, rep
+
     # 1. nearly rigid cell, Newtonian (Stokes: linear), then the fluid
-    e_start = max(RIGID_EMODULUS, scene.emodulus)
+    e_start = max(RIGID_EMODULUS, targets[0])
     model.set_emodulus(e_start)
     model._power.Set(0.0)
     model.set_inflow()
@@ -133,97 +195,81 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
         model.set_inflow()
         rep = solve(maxit=40)  # from the Newtonian flow: many steps
     if not rep.converged:
-        result.reason = f"rigid start: {rep.reason}"
-        result.residual = rep.residual
-        result.seconds = time.perf_counter() - t0
-        return result
-    # 2. continuation in E (secant predictor in 1/E)
-    history = [(1 / e_start, vec.FV().NumPy().copy())]
-    e_now, steps = e_start, 0
+        yield from failed(targets[0], f"rigid start: {rep.reason}", rep,
+                          float("nan"))
+        return
+    # 2. continuation in E (secant predictor in 1/E), results on the way
+    history = [(1 / e_start, model.gf.vec.FV().NumPy().copy())]
+    e_now = e_start
     log_step = math.log(MAX_STEP_RATIO)
-    while e_now > scene.emodulus * (1 + 1e-12):
-        e_next = max(scene.emodulus, e_now * math.exp(-log_step))
-        if len(history) >= 2:
-            (s1, x1), (s2, x2) = history[-2:]
-            s = 1 / e_next
-            vec.FV().NumPy()[:] = x2 + (x2 - x1) * (s - s2) / (s2 - s1)
-        model.set_emodulus(e_next)
-        rep = solve()
-        steps += 1
-        if rep.converged and np.all(np.isfinite(vec.FV().NumPy())):
-            e_now = e_next
-            history = history[-1:] + [(1 / e_now,
-                                       vec.FV().NumPy().copy())]
-            log_step = min(log_step * 1.5, math.log(MAX_STEP_RATIO))
-            if (e_now > scene.emodulus * (1 + 1e-12)
-                    and model.min_jacobian() < REMESH_JACOBIAN
-                    and result.remeshings < MAX_REMESH):
-                try:
-                    new = remesh(model)
-                    rep = new.newton(maxit=20)
-                except Exception as exc:
-                    from .axisym import NewtonReport
-                    rep = NewtonReport(False, 0, float("nan"), str(exc))
-                if not rep.converged:
-                    # keep the old mesh; the continuation goes on with it
-                    # (and stops where it tangles)
-                    result.remesh_failures += 1
-                    continue
-                model = new
-                vec = model.gf.vec
-                result.remeshings += 1
-                result.ndof = model.X.ndof
-                history = [(1 / e_now, vec.FV().NumPy().copy())]
-            continue
-        vec.FV().NumPy()[:] = history[-1][1]
-        log_step /= 2
-        if log_step < math.log(1 + MIN_STEP):
-            result.reason = (f"continuation stalled at E = {e_now:.4g} kPa "
-                             f"(target {scene.emodulus:.4g}): {rep.reason}; "
-                             f"smallest mesh Jacobian "
-                             f"{model.min_jacobian():.2f}")
-            result.residual = rep.residual
-            result.emodulus_reached = e_now
-            result.continuation_steps = steps
-            result.seconds = time.perf_counter() - t0
-            return result
-    # a final state on a degenerate fluid mesh is re-solved on a fresh one
-    if (model.min_jacobian() < REMESH_JACOBIAN
-            and result.remeshings < MAX_REMESH):
-        try:
-            new = remesh(model)
-            final = new.newton(maxit=20)
-        except Exception:  # keep the converged state on the old mesh
-            final = None
-        if final is not None and final.converged:
-            model, rep = new, final
-            result.remeshings += 1
-            result.ndof = model.X.ndof
-        else:
-            result.remesh_failures += 1
-    result.min_mesh_jacobian = model.min_jacobian()
-    if result.min_mesh_jacobian < MIN_VALID_JACOBIAN:
-        result.reason = (f"the fluid mesh degenerated (smallest Jacobian "
-                         f"{result.min_mesh_jacobian:.2f}) and remeshing "
-                         "failed")
+    for target in targets:
+        while e_now > target * (1 + 1e-12):
+            vec = model.gf.vec
+            e_next = max(target, e_now * math.exp(-log_step))
+            if len(history) >= 2:
+                (s1, x1), (s2, x2) = history[-2:]
+                s = 1 / e_next
+                vec.FV().NumPy()[:] = x2 + (x2 - x1) * (s - s2) / (s2 - s1)
+            model.set_emodulus(e_next)
+            rep = solve()
+            stats["steps"] += 1
+            if rep.converged and np.all(np.isfinite(vec.FV().NumPy())):
+                e_now = e_next
+                history = history[-1:] + [(1 / e_now,
+                                           vec.FV().NumPy().copy())]
+                log_step = min(log_step * 1.5, math.log(MAX_STEP_RATIO))
+                if (e_now > targets[-1] * (1 + 1e-12)
+                        and model.min_jacobian() < REMESH_JACOBIAN
+                        and stats["remeshings"] < MAX_REMESH):
+                    new, _ = try_remesh()
+                    if new is None:
+                        # keep the old mesh; the continuation goes on with
+                        # it (and stops where it tangles)
+                        stats["remesh_failures"] += 1
+                        continue
+                    model = new
+                    stats["remeshings"] += 1
+                    history = [(1 / e_now,
+                                model.gf.vec.FV().NumPy().copy())]
+                continue
+            vec.FV().NumPy()[:] = history[-1][1]
+            log_step /= 2
+            if log_step < math.log(1 + MIN_STEP):
+                reason = (f"continuation stalled at E = {e_now:.4g} kPa "
+                          f"(target {target:.4g}): {rep.reason}; smallest "
+                          f"mesh Jacobian {model.min_jacobian():.2f}")
+                yield from failed(target, reason, rep, e_now)
+                return
+        # a state on a degenerate fluid mesh is re-solved on a fresh one
+        if (model.min_jacobian() < REMESH_JACOBIAN
+                and stats["remeshings"] < MAX_REMESH):
+            new, final = try_remesh()
+            if new is not None:
+                model, rep = new, final
+                stats["remeshings"] += 1
+                history = [(1 / e_now, model.gf.vec.FV().NumPy().copy())]
+            else:
+                stats["remesh_failures"] += 1
+        result = blank(target)
+        result.min_mesh_jacobian = model.min_jacobian()
         result.residual = rep.residual
+        result.iterations = rep.iterations
         result.emodulus_reached = e_now
-        result.continuation_steps = steps
+        if result.min_mesh_jacobian < MIN_VALID_JACOBIAN:
+            reason = (f"the fluid mesh degenerated (smallest Jacobian "
+                      f"{result.min_mesh_jacobian:.2f}) and remeshing "
+                      "failed")
+            yield from failed(target, reason, rep, e_now)
+            return
+        result.converged = True
+        result.cell_speed = model.speed() * 1e-3  # um/ms = mm/s -> m/s
+        obs = measure(model)
+        for key, value in obs.as_dict().items():
+            setattr(result, key, value)
+        result.contour = obs.contour.tolist()
         result.seconds = time.perf_counter() - t0
-        return result
-    result.converged = True
-    result.residual = rep.residual
-    result.iterations = rep.iterations
-    result.emodulus_reached = e_now
-    result.continuation_steps = steps
-    result.min_mesh_jacobian = model.min_jacobian()
-    result.cell_speed = model.speed() * 1e-3  # um/ms = mm/s -> m/s
-    obs = measure(model)
-    for key, value in obs.as_dict().items():
-        setattr(result, key, value)
-    result.contour = obs.contour.tolist()
-    result.seconds = time.perf_counter() - t0
-    return result
+        t0 = time.perf_counter()
+        yield result
 
 
 def measure(model):
