@@ -37,6 +37,12 @@ from .scene import Scene
 #: modulus times the channel radius); small enough not to change D
 EXTENSION_WEIGHT = 1e-4
 
+#: Mesh motion of the fluid: "harmonic" or "barrier"
+EXTENSION = "barrier"
+
+#: Weight of the volume term of the barrier extension
+EXTENSION_VOLUME = 1.0
+
 
 class SolverError(RuntimeError):
     """The steady state was not found (see the message for why)"""
@@ -111,6 +117,7 @@ class AxisymmetricFSI:
         self.lift.Set(ng.CF((1, 0)), definedon=mesh.Boundaries("interface"))
         self._mu = ng.Parameter(self.units["mu"])
         self._power = ng.Parameter(1.0)  # 0: Newtonian at K, 1: power law
+        self._p_out = ng.Parameter(0.0)  # outlet pressure [Pa], set_inflow
         self._build_forms()
         self.set_inflow()
 
@@ -178,17 +185,32 @@ class AxisymmetricFSI:
         solid = (ng.InnerProduct(P * F0.trans, ng.Grad(e))
                  + Ptt * F0tt * e[1] / R + qs * vol) * R / J0
         h = ng.specialcf.mesh_size
-        ext = EXTENSION_WEIGHT * mu * self.units["rc"] \
-            * (self.spec.h_cell / h)**2 \
-            * ng.InnerProduct(ng.Grad(d), ng.Grad(e))
-        fluid, solid, ext = fluid.Compile(), solid.Compile(), ext.Compile()
+        weight = EXTENSION_WEIGHT * mu * self.units["rc"] \
+            * (self.spec.h_cell / h)**2
+        if EXTENSION == "harmonic":
+            ext = weight * ng.InnerProduct(ng.Grad(d), ng.Grad(e))
+            ext = ext.Compile()
+        fluid, solid = fluid.Compile(), solid.Compile()
         a = ng.BilinearForm(self.X)
         a += fluid * ng.dx(definedon=mesh.Materials("fluid"),
                            bonus_intorder=2)
-        a += ext * ng.dx(definedon=mesh.Materials("fluid"))
+        if EXTENSION == "harmonic":
+            a += ext * ng.dx(definedon=mesh.Materials("fluid"))
+        else:
+            # a barrier against inversion: distortion |F|^2/J (Winslow)
+            # and volume change J - 1 - log J, both infinite at J = 0
+            Fm = ng.Id(2) + ng.Grad(d)
+            Jm = ng.Det(Fm)
+            energy = 0.5 * weight * (ng.InnerProduct(Fm, Fm) / Jm - 2
+                                     + EXTENSION_VOLUME * (Jm - 1 - ng.log(Jm)))
+            a += ng.Variation(energy.Compile()
+                              * ng.dx(definedon=mesh.Materials("fluid")))
         a += solid * ng.dx(definedon=mesh.Materials("cell"),
                            bonus_intorder=2)
         a += W * d[0] * R * ng.dx(definedon=mesh.Materials("cell"))
+        # traction -p_out n on the outlet (n = e_z, no mesh motion there)
+        a += self._p_out * v[0] * R * ng.ds(definedon=mesh.Boundaries(
+            "outlet"))
         self.a = a
 
     def set_inflow(self):
@@ -200,13 +222,23 @@ class AxisymmetricFSI:
         prof = umax * (1 - (ng.y / un["rc"])**((n + 1) / n))
         self.gf.components[0].Set(ng.CF((prof, 0)),
                                   definedon=self.mesh.Boundaries("inlet"))
+        # outlet pressure: minus the developed flow's pressure drop from
+        # the cell (z = 0) to the outlet, so that the pressure at the cell
+        # is about zero instead of about 1e5 Pa (the level is arbitrary,
+        # but the cell's pressure multiplier would carry it: ill-conditioned
+        # solid equations, and transfer errors amplified at remeshing)
+        K = un["K"]
+        tau_wall = K * ((3 * n + 1) / n * un["mean_speed"] / un["rc"])**n
+        self._p_out.Set(-2 * tau_wall * self.spec.half_length / un["rc"])
 
     # --- solve ----------------------------------------------------------
     def newton(self, tol: float = 1e-9, maxit: int = 25,
-               rtol: float = 1e-11, freedofs=None) -> NewtonReport:
+               rtol: float = 1e-11, freedofs=None,
+               shift=None) -> NewtonReport:
         """Newton's method with UMFPACK; converged when the update is
         below `tol` relative to the solution, or the residual (free
-        degrees of freedom) dropped below `rtol` times its initial value
+        degrees of freedom) dropped below `rtol` times its initial value;
+        `shift` (a vector) is subtracted from the residual (homotopy)
         """
         ng = self.ng
         vec = self.gf.vec
@@ -218,6 +250,8 @@ class AxisymmetricFSI:
 
         def residual() -> float:
             self.a.Apply(vec, res)
+            if shift is not None:
+                res.data -= shift
             res.data = proj * res  # Dirichlet rows are not equations
             return ng.Norm(res)
 

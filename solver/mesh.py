@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Rational quadratic segments of a deformed interface
-INTERFACE_SEGMENTS = 96
+#: Rational quadratic segments of a deformed interface per element edge
+#: of the cell's size along it (each segment end is a mesh vertex)
+SEGMENTS_PER_EDGE = 1
 
 #: Mesh presets: element size on and in the cell (fraction of the cell
 #: radius), on the wall next to the cell (multiple of the cell size), far
@@ -59,8 +60,9 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
         The cell's contour as a spline t -> (z, r) on [0, 1] (e.g. a
         ``scipy.interpolate.CubicSpline``, called with ``nu=1`` for the
         tangent), from the rear axis point (t = 0) to the front axis point
-        (t = 1), drawn as :const:`INTERFACE_SEGMENTS` rational quadratic
-        segments (netgen's Python-callback curves are not thread safe);
+        (t = 1), drawn as rational quadratic
+        segments of about the cell's element size (netgen's
+        Python-callback curves are not thread safe);
         default: the undeformed sphere, drawn with exact rational arcs
     """
     from netgen.geom2d import SplineGeometry
@@ -80,25 +82,33 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
                 ("spline3", (2, "c1", 3), "interface", 1, 2, spec.h_cell)]
     else:
         cell = []
-        t = np.linspace(0, 1, INTERFACE_SEGMENTS + 1)
+        fine = np.asarray(interface(np.linspace(0, 1, 1001)))
+        length = np.sum(np.hypot(*np.diff(fine, axis=0).T))
+        nseg = max(8, int(np.ceil(SEGMENTS_PER_EDGE * length / spec.h_cell)))
+        # equidistant in arc length
+        arc = np.concatenate([[0], np.cumsum(np.hypot(*np.diff(fine, axis=0).T))])
+        t = np.interp(np.linspace(0, arc[-1], nseg + 1), arc,
+                      np.linspace(0, 1, 1001))
         pos = np.asarray(interface(t))
         pos[[0, -1], 1] = 0.0
         tan = np.asarray(interface(t, 1))
         ids = [pts[1]] + [geo.AppendPoint(*map(float, p))
                           for p in pos[1:-1]] + [pts[3]]
-        for k in range(INTERFACE_SEGMENTS):
+        for k in range(nseg):
             a, b = pos[k], pos[k + 1]
             ta, tb = tan[k], tan[k + 1]
-            # control point: intersection of the end tangents
-            mat = np.column_stack([ta, -tb])
+            # control point: intersection of the end tangents, when it
+            # lies between them (else, near an inflection, the point that
+            # makes the segment pass through the curve's midpoint)
             try:
-                s_a, _ = np.linalg.solve(mat, b - a)
-                ctrl_pt = a + s_a * ta
-                if not (0 < s_a * np.linalg.norm(ta)
-                        < 2 * np.linalg.norm(b - a)):
-                    raise np.linalg.LinAlgError
+                s_a, s_b = np.linalg.solve(np.column_stack([ta, -tb]), b - a)
             except np.linalg.LinAlgError:
-                ctrl_pt = 0.5 * (a + b)
+                s_a, s_b = -1.0, 1.0
+            if 0 < s_a * np.linalg.norm(ta) < np.linalg.norm(b - a) and s_b < 0:
+                ctrl_pt = a + s_a * ta
+            else:
+                mid = np.asarray(interface(0.5 * (t[k] + t[k + 1])))
+                ctrl_pt = 2 * mid - 0.5 * (a + b)
             c = geo.AppendPoint(*map(float, ctrl_pt))
             geo.Append(["spline3", ids[k], c, ids[k + 1]], bc="interface",
                        leftdomain=1, rightdomain=2, maxh=spec.h_cell)

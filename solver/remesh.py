@@ -18,7 +18,8 @@ into the cell's boundary elements (see docs/solver.md).
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import (CubicSpline, LinearNDInterpolator,
+                               NearestNDInterpolator)
 
 #: Points along the contour that define the new interface curve
 CONTOUR_SAMPLES = 401
@@ -28,6 +29,15 @@ VOXELS_PER_RADIUS = 160
 
 #: Newton iterations of the inverse mesh motion
 INVERSE_ITERATIONS = 20
+
+#: Homotopy steps that remove the transfer error after remeshing
+SETTLE_STEPS = (0.3, 0.6, 0.85, 1.0)
+
+#: Order of the integration rule whose points sample the cell
+SAMPLE_ORDER = 12
+
+#: Layers of voxels outside the cell filled by extrapolation
+EXTRAPOLATION_LAYERS = 3
 
 
 def interface_reference_points(model, t: np.ndarray) -> np.ndarray:
@@ -84,6 +94,107 @@ def inverse_motion(model, x: np.ndarray) -> np.ndarray:
     return np.clip(y, lo, hi)
 
 
+def cell_samples(model) -> dict[str, np.ndarray]:
+    """The cell's state at many points of its elements and interface
+
+    Returns
+    -------
+    samples
+        ``x`` current positions (N, 2) [µm], ``X`` positions in the
+        stress-free sphere (N, 2) [µm], ``ps`` solid pressure (N,) [Pa]
+        (interior points only, NaN on the interface), ``boundary`` (N,)
+        True for the interface points; each point twice, mirrored at
+        the axis
+    """
+    import ngsolve as ng
+    mesh = model.mesh
+    d = model.gf.components[2]
+    ref = model.reference_map
+    out = []
+    for vb, rule, regions, names in (
+            (ng.VOL, ng.IntegrationRule(ng.TRIG, SAMPLE_ORDER),
+             mesh.GetMaterials(), "cell"),
+            (ng.BND, ng.IntegrationRule(ng.SEGM, SAMPLE_ORDER),
+             mesh.GetBoundaries(), "interface")):
+        mp = mesh.MapToAllElements(rule, vb)
+        mask = np.asarray(ng.CF([1.0 if m == names else 0.0
+                                 for m in regions])(mp)).ravel() > 0.5
+        y = np.column_stack([np.asarray(ng.x(mp)).ravel(),
+                             np.asarray(ng.y(mp)).ravel()])[mask]
+        disp = np.asarray(d(mp)).reshape(-1, 2)[mask]
+        X = (np.asarray(ref(mp)).reshape(-1, 2)[mask] if ref is not None
+             else y)
+        if vb == ng.VOL:
+            ps = np.asarray(model.gf.components[3](mp)).ravel()[mask]
+        else:
+            ps = np.full(len(y), np.nan)
+        out.append({"x": y + disp, "X": X, "ps": ps,
+                    "boundary": np.full(len(y), vb == ng.BND)})
+    # mirrored at the axis (z, r) -> (z, -r): the map is odd in r, so that
+    # interpolation between the samples covers the axis
+    mirror = {"x": [1, -1], "X": [1, -1]}
+    out += [{k: (v * mirror[k] if k in mirror else v) for k, v in o.items()}
+            for o in out]
+    return {k: np.concatenate([o[k] for o in out]) for k in out[0]}
+
+
+def extrapolate_outward(values: np.ndarray, inside: np.ndarray,
+                        layers: int = EXTRAPOLATION_LAYERS) -> np.ndarray:
+    """Fill grid points outside a region by linear extrapolation
+
+    Parameters
+    ----------
+    values
+        Field on a grid, shape (ny, nx, k)
+    inside
+        Boolean mask (ny, nx) of the points whose values are valid
+    layers
+        Number of layers of outside points to fill
+
+    Returns
+    -------
+    filled
+        Copy of `values`; each filled point is the mean over its valid
+        grid neighbours n of ``2 v[n] - v[n2]`` (n2 the next point beyond
+        n in the same direction, when valid; else ``v[n]``)
+    """
+    vals = values.copy()
+    valid = inside.copy()
+    for _ in range(layers):
+        acc = np.zeros_like(vals)
+        cnt = np.zeros(valid.shape)
+        for axis in (0, 1):
+            for step in (1, -1):
+                n1 = np.roll(valid, step, axis=axis)
+                n2 = np.roll(valid, 2 * step, axis=axis)
+                v1 = np.roll(vals, step, axis=axis)
+                v2 = np.roll(vals, 2 * step, axis=axis)
+                # no wrap-around at the grid edges
+                edge = [slice(None)] * 2
+                edge[axis] = slice(0, 2) if step > 0 else slice(-2, None)
+                n1 = n1.copy()
+                n1[tuple(edge)] = False
+                use = ~valid & n1
+                lin = use & n2
+                acc[lin] += 2 * v1[lin] - v2[lin]
+                acc[use & ~n2] += v1[use & ~n2]
+                cnt[use] += 1
+        new = cnt > 0
+        vals[new] = acc[new] / cnt[new][:, None]
+        valid = valid | new
+    return vals
+
+
+def cell_vertices(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Numbers and coordinates (N, 2) of the vertices of the cell"""
+    import ngsolve as ng
+    cell = mesh.Materials("cell").Mask()
+    nrs = sorted({v.nr for el in mesh.Elements(ng.VOL)
+                  if cell[el.index] for v in el.vertices})
+    pts = np.array([mesh.vertices[n].point for n in nrs])
+    return np.array(nrs, dtype=int), pts
+
+
 def remesh(model):
     """A new model on a mesh of the current configuration of `model`
 
@@ -110,16 +221,32 @@ def remesh(model):
     nr = int(np.ceil(rmax / h)) + 1
     Z, Rg = np.meshgrid(np.linspace(zmin, zmax, nz), np.linspace(0, rmax, nr))
     x = np.column_stack([Z.ravel(), Rg.ravel()])  # z fastest
-    y = inverse_motion(model, x)
-    X = (evaluate(model.reference_map, model.mesh, y)
-         if model.reference_map is not None else y)
-    vz, vr = (ng.VoxelCoefficient((zmin, 0), (zmax, rmax),
-                                  X[:, k].reshape(nr, nz), linear=True)
+    # the forward map of the cell alone, interpolated on the grid: no
+    # inversion, and no kink where the sheared fluid mesh motion meets the
+    # cell; grid points off the cell get it extrapolated linearly, so that
+    # the grid field is smooth where the new interface cuts it
+    samples = cell_samples(model)
+    X = LinearNDInterpolator(samples["x"], samples["X"])(x)
+    inside = np.all(np.isfinite(X), axis=1)
+    X = extrapolate_outward(X.reshape(nr, nz, 2), inside.reshape(nr, nz))
+    X = np.where(np.isfinite(X), X, 0.0)
+    vz, vr = (ng.VoxelCoefficient((zmin, 0), (zmax, rmax), X[..., k],
+                                  linear=True)
               for k in range(2))
 
     def reference_map(mesh):
         gf = ng.GridFunction(ng.VectorH1(mesh, order=2))
-        gf.Set(ng.CF((vz, vr)), bonus_intorder=4)
+        # on the cell alone: the projection averages the interface
+        # degrees of freedom over the elements it is done on
+        gf.Set(ng.CF((vz, vr)), bonus_intorder=4,
+               definedon=mesh.Materials("cell"))
+        # X_r = 0 exactly on the axis, where the hoop stretch R / X_r is
+        # 0 / 0: the r-component's axis dofs (the second half of the
+        # VectorH1 numbering) are zeroed
+        half = gf.space.ndof // 2
+        dofs = sorted({d for el in gf.space.Elements(ng.BND)
+                       if el.mat == "axis" for d in el.dofs if d >= half})
+        gf.vec.FV().NumPy()[dofs] = 0.0
         return gf
 
     new = AxisymmetricFSI(model.scene, spec=model.spec, interface=interface,
@@ -127,9 +254,33 @@ def remesh(model):
     new._mu.Set(model._mu.Get())
     new._power.Set(model._power.Get())
     transfer_state(model, new)
-    # the flow around the new (fixed) shape first, then everything
+    # the flow around the new (fixed) shape first, then everything, by a
+    # homotopy from the transferred state: the transfer error R0 of the
+    # residual is removed in steps, R(x) = (1 - s) R0 for s -> 1
     new.newton(maxit=30, freedofs=new.flow_dofs())
+    settle(new)
     return new
+
+
+def settle(model, steps=SETTLE_STEPS) -> None:
+    """Newton homotopy from the current state to the solution
+
+    Raises
+    ------
+    SolverError
+        When a step does not converge (the caller keeps the old mesh)
+    """
+    from .axisym import SolverError
+    vec = model.gf.vec
+    r0 = vec.CreateVector()
+    model.a.Apply(vec, r0)
+    shift = vec.CreateVector()
+    for s in steps:
+        shift.data = (1 - s) * r0
+        rep = model.newton(maxit=15, shift=shift if s < 1 else None)
+        if not rep.converged:
+            raise SolverError(f"settling after remeshing failed at "
+                              f"s = {s:g}: {rep.reason}")
 
 
 def transfer_state(old, new) -> None:
@@ -153,8 +304,7 @@ def transfer_state(old, new) -> None:
     speed = old.gf.components[4].vec[0]
     # the total velocity (the unknown is the part without U * lift)
     fields = {"u": evaluate(comp[0] + speed * old.lift, old.mesh, y),
-              "p": evaluate(comp[1], old.mesh, y),
-              "ps": evaluate(comp[3], old.mesh, y)}
+              "p": evaluate(comp[1], old.mesh, y)}
 
     def voxel(values):
         return ng.VoxelCoefficient((-L, 0), (L, rc), values.reshape(nr, nz),
@@ -163,7 +313,17 @@ def transfer_state(old, new) -> None:
     new.gf.components[0].Set(ng.CF((voxel(u[:, 0]), voxel(u[:, 1])))
                              - speed * new.lift)
     new.gf.components[1].Set(voxel(fields["p"][:, 0]))
-    new.gf.components[3].Set(voxel(fields["ps"][:, 0]))
+    # the solid pressure nodally: a voxel field would mix it with the
+    # zero outside the cell at the interface, where it balances the fluid
+    # pressure (about 1e5 Pa), and the first Newton step would diverge
+    vert, pts = cell_vertices(new.mesh)
+    samples = cell_samples(old)
+    inner = ~samples["boundary"]
+    lin = LinearNDInterpolator(samples["x"][inner], samples["ps"][inner])
+    near = NearestNDInterpolator(samples["x"][inner], samples["ps"][inner])
+    val = lin(pts)
+    val = np.where(np.isfinite(val), val, near(pts))
+    new.gf.components[3].vec.FV().NumPy()[vert] = val
     new.gf.components[4].vec[0] = old.gf.components[4].vec[0]
     # Dirichlet values: zero on the interface and the walls, the inflow
     zero = ng.CF((0, 0))
