@@ -18,11 +18,15 @@ SEGMENTS_PER_EDGE = 1
 #: Mesh presets: element size on and in the cell (fraction of the cell
 #: radius), on the wall next to the cell (multiple of the cell size), far
 #: away [µm], channel half length (multiple of the channel radius),
-#: geometry order
+#: elements at least across the gap between the undeformed cell and the
+#: wall (large cells), geometry order
 PRESETS = {
-    "coarse": dict(cell=1 / 8, wall=2.0, far=3.0, length=8.0, order=3),
-    "medium": dict(cell=1 / 16, wall=2.0, far=2.0, length=10.0, order=3),
-    "fine": dict(cell=1 / 32, wall=2.0, far=1.0, length=12.0, order=3),
+    "coarse": dict(cell=1 / 8, wall=2.0, far=3.0, length=8.0, gap=2,
+                   order=3),
+    "medium": dict(cell=1 / 16, wall=2.0, far=2.0, length=10.0, gap=3,
+                   order=3),
+    "fine": dict(cell=1 / 32, wall=2.0, far=1.0, length=12.0, gap=4,
+                 order=3),
 }
 
 
@@ -41,9 +45,11 @@ class MeshSpec:
     def from_preset(cls, channel_radius: float, cell_radius: float,
                     resolution: str = "medium") -> "MeshSpec":
         p = PRESETS[resolution]
-        h_cell = p["cell"] * cell_radius
+        h_gap = (channel_radius - cell_radius) / p["gap"]
+        h_cell = min(p["cell"] * cell_radius, h_gap)
         return cls(channel_radius=channel_radius, cell_radius=cell_radius,
-                   h_cell=h_cell, h_wall=min(p["wall"] * h_cell, p["far"]),
+                   h_cell=h_cell,
+                   h_wall=min(p["wall"] * h_cell, p["far"], h_gap),
                    h_far=p["far"], half_length=p["length"] * channel_radius,
                    order=p["order"])
 
