@@ -224,7 +224,7 @@ class AxisymmetricFSI:
                                   definedon=self.mesh.Boundaries("inlet"))
         # outlet pressure: minus the developed flow's pressure drop from
         # the cell (z = 0) to the outlet, so that the pressure at the cell
-        # is about zero instead of about 1e5 Pa (the level is arbitrary,
+        # is about zero instead of several kPa (the level is arbitrary,
         # but the cell's pressure multiplier would carry it: ill-conditioned
         # solid equations, and transfer errors amplified at remeshing)
         K = un["K"]

@@ -315,7 +315,7 @@ def transfer_state(old, new) -> None:
     new.gf.components[1].Set(voxel(fields["p"][:, 0]))
     # the solid pressure nodally: a voxel field would mix it with the
     # zero outside the cell at the interface, where it balances the fluid
-    # pressure (about 1e5 Pa), and the first Newton step would diverge
+    # pressure, and the first Newton step would diverge
     vert, pts = cell_vertices(new.mesh)
     samples = cell_samples(old)
     inner = ~samples["boundary"]

@@ -115,6 +115,57 @@ def test_one_remeshing_keeps_the_solution():
     assert new.speed() == pytest.approx(model.speed(), rel=2e-4)
 
 
+def test_reference_map_of_an_undeformed_cell_is_the_identity():
+    """Remeshing the stress-free sphere carries X(x) = x (det grad X = 1)
+    """
+    from dclab_hyperlut.solver.remesh import remesh
+    model = continued_model(Scene(radius=5.0, resolution="coarse"), [])
+    model.gf.components[2].Set(ng.CF((0, 0)))  # undeformed, at rest
+    new = remesh(model)
+    mesh = new.mesh
+    X = new.reference_map
+    pts = mesh.MapToAllElements(ng.IntegrationRule(ng.TRIG, 6), ng.VOL)
+    cell = np.asarray(ng.CF([1.0 if m == "cell" else 0.0
+                             for m in mesh.GetMaterials()])(pts)).ravel()
+    err = np.asarray((X - ng.CF((ng.x, ng.y)))(pts)).reshape(-1, 2)
+    det = np.asarray(ng.Det(ng.Grad(X))(pts)).ravel()
+    inside = cell > 0.5
+    # linear interpolation of the identity is exact, P2 on the curved
+    # (order 3) boundary elements is not: measured 1.0e-4 um and 1.1e-3
+    # (a voxel field of the inverse mesh motion gave 0.26 in a deformed
+    # state, the defect this guards against)
+    assert np.max(np.abs(err[inside])) < 3e-4
+    assert np.max(np.abs(det[inside] - 1)) < 3e-3
+
+
+def test_extrapolate_outward_is_exact_for_linear_fields():
+    from dclab_hyperlut.solver.remesh import extrapolate_outward
+    yy, xx = np.mgrid[0:20, 0:30].astype(float)
+    field = np.stack([2 * xx - yy + 1, 0.5 * yy], axis=-1)
+    inside = (xx - 15)**2 + (yy - 10)**2 < 36
+    out = extrapolate_outward(np.where(inside[..., None], field, np.nan),
+                              inside, layers=3)
+    near = np.isfinite(out[..., 0])
+    assert near.sum() > inside.sum() + 50  # three layers filled
+    assert np.allclose(out[near], field[near], atol=1e-12)
+
+
+def test_pressure_at_the_cell_is_gauged_to_about_zero():
+    """The outlet pressure removes the channel's pressure drop (4 kPa)
+    """
+    model = continued_model(Scene(radius=5.0, resolution="coarse"), [20])
+    mesh = model.mesh
+    cell = mesh.Materials("cell")
+    vol = ng.Integrate(ng.CF(1), mesh, definedon=cell)
+    mean_ps = ng.Integrate(model.gf.components[3], mesh, definedon=cell) / vol
+    wall = model.units["K"] * ((3 * 0.6039 + 1) / 0.6039
+                               * model.units["mean_speed"]
+                               / model.units["rc"])**0.6039
+    drop = 2 * wall * model.spec.half_length / model.units["rc"]
+    assert drop > 4e3  # what the cell carried before
+    assert abs(mean_ps) < 0.01 * drop  # measured 1e-3
+
+
 def test_many_remeshings_keep_the_solution(monkeypatch):
     """Remeshing at every continuation step: the same D to 0.5 %"""
     scene = Scene(radius=6.0, emodulus=2.0, resolution="coarse")
