@@ -175,3 +175,45 @@ def test_real_measurement_temp_feature(shared_rtdc):
                 temperature=np.asarray(ds["temp"], dtype=float),
                 lut_data=lut_id, visc_model="buyukurganci-2022")
             np.testing.assert_allclose(e, ref, rtol=1e-12, equal_nan=True)
+
+
+@pytest.mark.skipif("HE-2D-NGS-26" not in dh.catalog.lut_data_files(),
+                    reason="the regenerated cylindrical table is not built")
+def test_regenerated_table_in_dclab_against_he_2d_fem_22():
+    """dclab's own ds["emodulus"] with our regenerated HE-2D-NGS-26
+
+    Independent reference: dclab's HE-2D-FEM-22 (COMSOL, same scene) at
+    the same events. Measured (benchmarks/compare_store.py, the runs
+    themselves): median |E/E_ref - 1| 0.30 %, 95th percentile 0.57 %; the
+    events here are interpolated in both tables (64 records in ours).
+    """
+    table = dh.catalog.load_table("HE-2D-NGS-26")
+    rec = table.records
+    rng = np.random.default_rng(7)
+    # events on the lines between neighbouring runs of the table
+    i = rng.integers(0, len(rec), 400)
+    j = rng.integers(0, len(rec), 400)
+    w = rng.uniform(0, 1, 400)
+    area = w * rec["area_um"].to_numpy()[i] \
+        + (1 - w) * rec["area_um"].to_numpy()[j]
+    deform = w * rec["deform"].to_numpy()[i] \
+        + (1 - w) * rec["deform"].to_numpy()[j]
+    ds = dict_dataset(area, deform)
+    ds.config["calculation"] = {
+        "emodulus lut": "HE-2D-NGS-26",
+        "emodulus medium": "0.59% MC-PBS",
+        "emodulus temperature": 24.0,
+        "emodulus viscosity model": "buyukurganci-2022"}
+    theirs = ds["emodulus"]
+    ours = dh.emodulus(ds)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-3, equal_nan=True)
+    ds.config["calculation"]["emodulus lut"] = "HE-2D-FEM-22"
+    ref = ds["emodulus"]
+    both = np.isfinite(theirs) & np.isfinite(ref) & (deform > 0.01)
+    assert both.sum() > 50
+    dev = np.abs(theirs[both] / ref[both] - 1)
+    # interpolation between the sparse records adds to the runs' 0.3 %
+    assert np.median(dev) < 0.02
+    assert np.percentile(dev, 95) < 0.06
+    print("median", np.median(dev), "p95", np.percentile(dev, 95),
+          both.sum())
