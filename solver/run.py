@@ -26,10 +26,10 @@ RIGID_EMODULUS = 1000.0
 MAX_STEP_RATIO = 2.0
 
 #: Smallest continuation step: ratio of consecutive moduli minus one
-MIN_STEP = 0.01
+MIN_STEP = 0.002
 
 #: Newton steps per continuation step before the step is halved
-NEWTON_MAXIT = 12
+NEWTON_MAXIT = 25
 
 #: Remesh in the current configuration when the smallest Jacobian of
 #: the fluid mesh motion drops below this (see :mod:`.remesh`)
