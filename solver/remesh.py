@@ -63,7 +63,12 @@ def evaluate(cf, mesh, points: np.ndarray) -> np.ndarray:
 def deformed_contour(model, t: np.ndarray) -> np.ndarray:
     """Current contour (z, r) at the interface parameters t"""
     ref = interface_reference_points(model, t)
-    disp = evaluate(model.gf.components[2], model.mesh, ref)
+    # a hair inside the cell: a point of a remeshed interface's spline can
+    # lie just outside the curved (order 3) mesh boundary ("not in mesh")
+    centre = ref.mean(axis=0)
+    centre[1] = 0.0
+    inner = centre + (ref - centre) * (1 - 1e-9)
+    disp = evaluate(model.gf.components[2], model.mesh, inner)
     cur = ref + disp
     cur[np.isin(t, (0.0, 1.0)), 1] = 0.0  # the axis points stay on it
     return cur
