@@ -30,6 +30,15 @@ def dict_dataset(area, deform, region="channel", **extra):
     return ds
 
 
+def use_lut(ds, identifier):
+    """dclab's [calculation] keys for ds["emodulus"] with a table"""
+    ds.config["calculation"] = {
+        "emodulus lut": identifier,
+        "emodulus medium": "0.59% MC-PBS",
+        "emodulus temperature": 24.0,
+        "emodulus viscosity model": "buyukurganci-2022"}
+
+
 def test_register_makes_dclab_use_our_table(registered):
     out = dh.register_with_dclab([registered])
     assert "TEST-REG-01" in dload.EXTERNAL_LUTS
@@ -39,11 +48,7 @@ def test_register_makes_dclab_use_our_table(registered):
     area = rng.uniform(60, 250, 300)
     deform = rng.uniform(0.01, 0.09, 300)
     ds = dict_dataset(area, deform)
-    ds.config["calculation"] = {
-        "emodulus lut": "TEST-REG-01",
-        "emodulus medium": "0.59% MC-PBS",
-        "emodulus temperature": 24.0,
-        "emodulus viscosity model": "buyukurganci-2022"}
+    use_lut(ds, "TEST-REG-01")
     theirs = ds["emodulus"]
     ours = dh.get_emodulus(deform=deform, area_um=area,
                            medium="0.59% MC-PBS", channel_width=20,
@@ -199,11 +204,7 @@ def test_regenerated_table_in_dclab_against_he_2d_fem_22():
     deform = w * rec["deform"].to_numpy()[i] \
         + (1 - w) * rec["deform"].to_numpy()[j]
     ds = dict_dataset(area, deform)
-    ds.config["calculation"] = {
-        "emodulus lut": "HE-2D-NGS-26",
-        "emodulus medium": "0.59% MC-PBS",
-        "emodulus temperature": 24.0,
-        "emodulus viscosity model": "buyukurganci-2022"}
+    use_lut(ds, "HE-2D-NGS-26")
     theirs = ds["emodulus"]
     ours = dh.emodulus(ds)
     np.testing.assert_allclose(ours, theirs, rtol=1e-3, equal_nan=True)
