@@ -122,8 +122,13 @@ class FakeRunner:
         key = run_key(scene.with_(emodulus=emod))
         t0 = time.monotonic()
         while time.monotonic() - t0 < timeout:
-            if key in stored_keys(self.wait_for_store):
-                return True
+            try:
+                if key in stored_keys(self.wait_for_store):
+                    return True
+            except (KeyError, OSError):
+                # the parent is creating or appending to the store (HDF5
+                # has no concurrent reading without SWMR): not yet there
+                pass
             time.sleep(0.02)
         return False
 
