@@ -198,3 +198,30 @@ def test_simulate_cli_json(capsys):
     assert rec["converged"] is True
     assert 0.1 < rec["cell_speed"] < 0.25  # m/s
     assert cli.main(["simulate", "--geometry", "square"]) == 1
+
+
+@pytest.mark.parametrize("radius,softest", [(3.09, 0.45), (9.12, 1.6)])
+def test_corners_of_the_range(radius, softest):
+    """Smallest and large cells, stiffest and softest reached (coarse)
+
+    Stiffest: converged, volume conserved. Softest: E against dclab's
+    HE-2D-FEM-22 (COMSOL, same scene) at the simulated (area, D), an
+    independent reference (measured: -0.26 % and -0.005 %). r = 9.12 um:
+    the softest state reached for 9.61 um lies outside HE-2D-FEM-22's
+    hull.
+    """
+    from dclab_hyperlut import get_emodulus
+    from dclab_hyperlut.solver import continuation
+    stiff, soft = continuation(Scene(radius=radius, resolution="coarse"),
+                               [30.0, softest])
+    volume = 4 / 3 * np.pi * radius**3
+    for res in (stiff, soft):
+        assert res.converged, res.reason
+        assert res.volume == pytest.approx(volume, rel=1e-3)
+    assert 0 < stiff.deform < 1e-3
+    assert 0.03 < soft.deform < 0.1
+    e_ref = get_emodulus(deform=soft.deform, area_um=soft.area_um,
+                         medium=6.0, channel_width=20, flow_rate=0.04,
+                         px_um=0, temperature=None, lut_data="HE-2D-FEM-22",
+                         method="exact")
+    assert softest / e_ref == pytest.approx(1, abs=0.02)
