@@ -8,12 +8,14 @@ position in the undeformed sphere of every point of the new mesh. The
 solid's deformation gradient is then ``F = (I + grad d) F0`` with
 ``F0 = (grad X)^-1`` (see :class:`.axisym.AxisymmetricFSI`).
 
-``X(x)`` is found by inverting the old mesh motion ``y + d(y) = x`` with
-Newton's method at the nodes of a fine grid over the cell, composed with
-the old reference map, and set on the new mesh from that grid (bilinear
-voxel interpolation, then an element-wise projection onto P2). Known
-defect: the grid smears the kink of the mesh motion at the interface
-into the cell's boundary elements (see docs/solver.md).
+``X(x)`` is sampled forward on the old cell (``x = y + d(y)``,
+``X = X_old(y)`` at integration points and on the interface, mirrored at
+the axis), interpolated piecewise linearly on a fine grid over the cell,
+extrapolated linearly a few grid layers outside, and projected onto P2 on
+the new cell alone, with ``X_r = 0`` on the axis. The flow is carried
+over through the inverse mesh motion, the solid pressure at the new
+cell's vertices; :func:`settle` then removes the transfer residual by a
+homotopy (see docs/solver.md).
 """
 from __future__ import annotations
 
@@ -258,7 +260,7 @@ def remesh(model):
                           reference_map=reference_map)
     new._mu.Set(model._mu.Get())
     new._power.Set(model._power.Get())
-    transfer_state(model, new)
+    transfer_state(model, new, samples)
     # the flow around the new (fixed) shape first, then everything, by a
     # homotopy from the transferred state: the transfer error R0 of the
     # residual is removed in steps, R(x) = (1 - s) R0 for s -> 1
@@ -288,13 +290,15 @@ def settle(model, steps=SETTLE_STEPS) -> None:
                               f"s = {s:g}: {rep.reason}")
 
 
-def transfer_state(old, new) -> None:
+def transfer_state(old, new, samples: dict | None = None) -> None:
     """Initial guess on `new` from the state of `old` (same physics)
 
-    Velocity, pressures and cell speed are sampled in the current
+    Velocity, fluid pressure and cell speed are sampled in the current
     configuration (through the inverse mesh motion of `old`) on a grid
-    over the channel; the displacement of `new` starts at zero. Dirichlet
-    values are set again afterwards.
+    over the channel, the solid pressure from `samples` (those of
+    :func:`cell_samples` of `old`, computed when not given); the
+    displacement of `new` starts at zero. Dirichlet values are set again
+    afterwards.
     """
     import ngsolve as ng
     sp = old.spec
@@ -322,14 +326,15 @@ def transfer_state(old, new) -> None:
     # zero outside the cell at the interface, where it balances the fluid
     # pressure, and the first Newton step would diverge
     vert, pts = cell_vertices(new.mesh)
-    samples = cell_samples(old)
+    if samples is None:
+        samples = cell_samples(old)
     inner = ~samples["boundary"]
     lin = LinearNDInterpolator(samples["x"][inner], samples["ps"][inner])
     near = NearestNDInterpolator(samples["x"][inner], samples["ps"][inner])
     val = lin(pts)
     val = np.where(np.isfinite(val), val, near(pts))
     new.gf.components[3].vec.FV().NumPy()[vert] = val
-    new.gf.components[4].vec[0] = old.gf.components[4].vec[0]
+    new.gf.components[4].vec[0] = speed
     # Dirichlet values: zero on the interface and the walls, the inflow
     zero = ng.CF((0, 0))
     for bnd in ("interface", "wall"):
