@@ -70,7 +70,8 @@ class RegularGrid:
     #: Bilinear coefficients (a, b, c, d) of each cell, flat cell index
     #: ``k * (ny + 2) + l``: ``z = a + b tx + c ty + d tx ty`` with the
     #: local coordinates tx, ty in [0, 1); NaN rows for the marked cells
-    #: and the cells outside the hull, one cache line per lookup
+    #: and the cells outside the hull; single precision (16 bytes, a
+    #: quarter of a cache line per lookup; relative rounding 6e-8)
     coefficients: npt.NDArray
     #: Normalisation of the exact interpolant (dclab's axis maxima)
     x_norm: float
@@ -199,6 +200,6 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
     return RegularGrid(x0=float(xg[0]), dx=float(dx), y0=float(tg[0]),
                        dy=float(dt), y_axis=y_axis, padded=padded,
                        exact_cells=marked,
-                       coefficients=coef.reshape(-1, 4),
+                       coefficients=coef.reshape(-1, 4).astype(np.float32),
                        x_norm=float(x_norm), y_norm=float(y_norm),
                        exact=exact)

@@ -1,9 +1,10 @@
 """Fast bilinear lookup of a :class:`~dclab_hyperlut.grid.RegularGrid`
 
 The events are processed in chunks that fit the processor caches, on a
-few threads (NumPy releases the GIL in its loops), with pixelation
-correction and Mietke scaling folded into the index arithmetic. Peak
-extra memory is the output array plus a few chunks per thread.
+few threads (NumPy releases the GIL in its loops), in single precision,
+with the pixelation correction (tabulated per call) and the Mietke
+scaling folded into the index arithmetic. Peak extra memory is the
+output array plus a few chunks per thread.
 
 NaN semantics (as scipy's RegularGridInterpolator with
 ``fill_value=nan`` and as dclab's griddata): an event with a NaN
@@ -28,6 +29,15 @@ from .grid import RegularGrid
 #: against the input arrays
 CHUNK_SIZE = 65536
 
+#: Floating-point type of the bilinear lookup: single precision halves
+#: the memory traffic and doubles the SIMD width; its relative rounding
+#: error in the modulus is below 2e-6 (``tests/test_table.py``)
+WORK_DTYPE = np.float32
+
+#: Pixelation correction: tabulated points per grid column
+#: (:func:`pixelation_cells`)
+PIXELATION_SUBCELLS = 4
+
 #: Number of threads for large inputs; environment variable
 #: ``DCLAB_HYPERLUT_NUM_THREADS`` (set it to 1 when running one process
 #: per core)
@@ -49,9 +59,28 @@ def _get_executor(workers: int) -> ThreadPoolExecutor:
         return _executor
 
 
+def pixelation_cells(y_delta: Callable, ax: float, bx: float,
+                     n_cells: int) -> npt.NDArray:
+    """Pixelation correction tabulated for linear interpolation
+
+    Row ``i`` holds ``(delta_i, delta_(i+1) - delta_i)`` with ``delta_i``
+    the exact correction at the padded grid coordinate
+    ``fx = i / PIXELATION_SUBCELLS`` (``x = (fx - bx) / ax`` in the
+    experiment's units), for `n_cells` grid columns. The correction is
+    a sum of decaying exponentials of the area; its linear interpolant
+    is off by ``h^2/8 max|delta''|``: below 2e-8 in deformation over the
+    supports of dclab's tables for channels of 15-40 µm and pixels of
+    0.2-0.7 µm (``tests/test_pxcorr.py``).
+    """
+    nodes = (np.arange(n_cells * PIXELATION_SUBCELLS + 1, dtype=float)
+             / PIXELATION_SUBCELLS - bx) / ax
+    delta = np.asarray(y_delta(nodes), dtype=float)
+    return np.column_stack([delta[:-1], np.diff(delta)]).astype(WORK_DTYPE)
+
+
 def _lookup_chunk(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
                   out: npt.NDArray, ax: float, bx: float,
-                  y_delta: Callable | None,
+                  delta_cells: npt.NDArray | None,
                   factor: float | npt.NDArray
                   ) -> tuple[npt.NDArray, npt.NDArray]:
     """Bilinear values of one chunk written to `out`
@@ -60,51 +89,57 @@ def _lookup_chunk(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     with the exact interpolant, and their cell indices.
 
     The padded grid coordinate is ``fx = x * ax + bx`` (the Mietke length
-    factor is folded into `ax`) and ``fy = (y - y_delta(x) - y0) / dy +
-    1``.
+    factor is folded into `ax`) and ``fy = (t(y - delta) - y0) / dy +
+    1``, with the pixelation correction `delta` interpolated from
+    `delta_cells` (:func:`pixelation_cells`). Everything up to the
+    scaling by `factor` is computed in single precision
+    (:data:`WORK_DTYPE`).
     """
     nx, ny = grid.shape
-    fx = np.multiply(x, ax)
-    fx += bx
-    if y_delta is None:
-        fy = np.array(y, dtype=float)
-    else:
-        fy = y_delta(x)
-        np.subtract(y, fy, out=fy)
+    f32 = WORK_DTYPE
     with np.errstate(invalid="ignore", divide="ignore"):
+        fx = np.multiply(x, ax, dtype=f32)
+        fx += f32(bx)
+        # clamp into the padded grid (border cells are NaN); NaN stays
+        # NaN, casts to a negative integer, which `take` clips to the
+        # border cell 0
+        np.clip(fx, f32(0.5), f32(nx + 0.5), out=fx)
+        if delta_cells is None:
+            fy = y.astype(f32)
+        else:
+            fy = np.multiply(fx, f32(PIXELATION_SUBCELLS))
+            isub = np.floor(fy)
+            fy -= isub
+            dc = delta_cells.take(isub.astype(np.intp), axis=0, mode="clip")
+            fy *= dc[:, 1]
+            fy += dc[:, 0]
+            np.subtract(y, fy, out=fy, casting="same_kind")
+        ix = np.floor(fx)
+        fx -= ix
         if grid.y_axis == "log":
             np.log(fy, out=fy)
-        fy -= grid.y0
-        fy *= 1 / grid.dy
-        fy += 1
-        # clamp into the padded grid (border cells are NaN); NaN stays
-        # NaN, casts to the most negative integer and is clamped to 0
-        np.clip(fx, 0.5, nx + 0.5, out=fx)
-        np.clip(fy, 0.5, ny + 0.5, out=fy)
-        ix = fx.astype(np.intp)
-        iy = fy.astype(np.intp)
-    np.maximum(ix, 0, out=ix)
-    np.maximum(iy, 0, out=iy)
-    fx -= ix
-    fy -= iy
-    ix *= ny + 2
-    ix += iy
-    k = ix
-    coef = grid.coefficients.take(k, axis=0)
+        fy *= f32(1 / grid.dy)
+        fy += f32(1 - grid.y0 / grid.dy)
+        np.clip(fy, f32(0.5), f32(ny + 0.5), out=fy)
+        iy = np.floor(fy)
+        fy -= iy
+        ix *= f32(ny + 2)
+        ix += iy
+        k = ix.astype(np.intp)
+    coef = grid.coefficients.take(k, axis=0, mode="clip")
     # z = a + tx (b + ty d) + ty c
-    np.multiply(coef[:, 3], fy, out=out)
-    out += coef[:, 1]
-    out *= fx
-    out += coef[:, 0]
+    z = np.multiply(coef[:, 3], fy)
+    z += coef[:, 1]
+    z *= fx
+    z += coef[:, 0]
     fy *= coef[:, 2]
-    out += fy
-    if not (isinstance(factor, float) and factor == 1.0):
-        out *= factor
+    z += fy
+    np.multiply(z, factor, out=out, dtype=np.float64)
     # NaN: outside the hull, or a marked cell (hull boundary, kink) whose
     # events are evaluated exactly
-    nan = np.flatnonzero(np.isnan(out))
-    cells = k.take(nan)
-    exact = grid.exact_cells.reshape(-1).take(cells)
+    nan = np.flatnonzero(np.isnan(z))
+    cells = k.take(nan, mode="clip")
+    exact = grid.exact_cells.reshape(-1).take(cells, mode="clip")
     return nan[exact], cells[exact]
 
 
@@ -148,6 +183,8 @@ def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     if not factor_is_array:
         factor = float(factor)
 
+    delta_cells = (None if y_delta is None
+                   else pixelation_cells(y_delta, ax, bx, grid.shape[0] + 1))
     workers = NUM_THREADS if num_threads is None else int(num_threads)
     chunk = int(min(CHUNK_SIZE, max(4096, -(-size // (4 * workers)))))
 
@@ -155,7 +192,8 @@ def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
         stop = min(start + chunk, size)
         fac = factor[start:stop] if factor_is_array else factor
         idx, cells = _lookup_chunk(grid, x[start:stop], y[start:stop],
-                                   out[start:stop], ax, bx, y_delta, fac)
+                                   out[start:stop], ax, bx, delta_cells,
+                                   fac)
         return idx + start, cells
 
     starts = range(0, size, chunk)

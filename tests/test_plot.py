@@ -23,7 +23,8 @@ def test_isoelastics_follow_mietke_scaling():
     e = dh.get_emodulus(d20[j], a20[i], medium=6.0, temperature=None,
                         visc_model=None, channel_width=20, flow_rate=0.04,
                         px_um=0, lut_data="HE-3D-FEM-22")
-    assert float(e) == pytest.approx(e20[j, i], rel=1e-9)
+    # (the lookup computes in single precision: rounding 6e-8 relative)
+    assert float(e) == pytest.approx(e20[j, i], rel=1e-6)
 
 
 def test_plot_png(tmp_path):

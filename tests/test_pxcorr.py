@@ -47,3 +47,33 @@ def test_area_delta_values():
 def test_unknown_abscissa():
     with pytest.raises(KeyError, match="abscissa"):
         pxcorr.get_pixelation_delta("deform", "bright_avg", 1.0)
+
+
+@pytest.mark.parametrize("lut_id", ["HE-2D-FEM-22", "HE-3D-FEM-22",
+                                    "LE-2D-FEM-19"])
+def test_tabulated_correction_of_the_lookup(lut_id):
+    """The lookup interpolates the correction linearly from a table;
+    against the exact correction over the table's support, for channels
+    of 15-40 um and pixels of 0.2-0.7 um: below 2e-8 in deformation"""
+    import functools
+    import dclab_hyperlut as dh
+    from dclab_hyperlut import lookup, scale
+    table = dh.load_table(lut_id)
+    grid = table.grid()
+    nx = grid.shape[0]
+    sub = lookup.PIXELATION_SUBCELLS
+    worst = 0.0
+    for width in (15, 20, 40):
+        x_factor = scale.length_factor("area_um", width, table.channel_width)
+        ax, bx = x_factor / grid.dx, 1 - grid.x0 / grid.dx
+        x = np.linspace(grid.x0, grid.x0 + grid.dx * (nx - 1),
+                        100001) / x_factor
+        for px_um in (0.2, 0.34, 0.7):
+            delta = functools.partial(pxcorr.get_pixelation_delta,
+                                      "deform", "area_um", px_um=px_um)
+            cells = lookup.pixelation_cells(delta, ax, bx, nx + 1)
+            f = (x * ax + bx) * sub
+            i = np.floor(f).astype(int)
+            approx = cells[i, 0] + (f - i) * cells[i, 1]
+            worst = max(worst, np.max(np.abs(approx - delta(x))))
+    assert worst <= 2e-8

@@ -36,6 +36,51 @@ def test_dclab_text_round_trip(tmp_path, linear_table):
     assert back.fluid == linear_table.fluid
 
 
+@pytest.mark.parametrize("lut_id", ["HE-2D-FEM-22", "HE-3D-FEM-22"])
+def test_single_precision_lookup_against_float64_bilinear(lut_id):
+    """The lookup's float32 arithmetic against scipy's bilinear
+    interpolation of the same nodes in double precision"""
+    from scipy.interpolate import RegularGridInterpolator
+    table = dh.load_table(lut_id)
+    grid = table.grid()
+    xs, ys = grid.nodes()
+    rgi = RegularGridInterpolator((xs, np.log(ys)),
+                                  grid.padded[1:-1, 1:-1],
+                                  bounds_error=False)
+    rng = np.random.default_rng(11)
+    x = rng.uniform(xs[0], xs[-1], 200000)
+    y = np.exp(rng.uniform(np.log(ys[0]), np.log(ys[-1]), x.size))
+    ours = dh.get_emodulus(y, x, medium=table.reference_viscosity,
+                           channel_width=table.channel_width,
+                           flow_rate=table.flow_rate, px_um=0,
+                           temperature=None, visc_model=None,
+                           lut_data=table)
+    ref = rgi(np.column_stack([x, np.log(y)]))
+    # events in cells evaluated exactly are not bilinear; within 1e-3
+    # of a cell edge, single precision may pick the neighbouring cell
+    fx = (x - grid.x0) / grid.dx
+    fy = (np.log(y) - grid.y0) / grid.dy
+    i, j = np.floor(fx).astype(int) + 1, np.floor(fy).astype(int) + 1
+    edge = np.minimum(np.abs(fx - np.round(fx)), np.abs(fy - np.round(fy)))
+    bilinear = (~grid.exact_cells[i, j] & np.isfinite(ref) & (edge > 1e-3))
+    assert bilinear.sum() > 0.3 * x.size
+    # rounding bound: the cell coordinates are rounded to a few units in
+    # the last place of ~1000 (1.2e-4), times the slopes of the cell,
+    # and the value to a few units in the last place
+    p = grid.padded
+    sx = np.maximum(np.abs(p[i + 1, j] - p[i, j]),
+                    np.abs(p[i + 1, j + 1] - p[i, j + 1]))
+    sy = np.maximum(np.abs(p[i, j + 1] - p[i, j]),
+                    np.abs(p[i + 1, j + 1] - p[i + 1, j]))
+    eps = np.finfo(np.float32).eps
+    bound = 1024 * eps * (sx + sy) + 8 * eps * np.abs(ref)
+    err = np.abs(ours - ref)
+    assert np.all(err[bilinear] <= bound[bilinear])
+    rel = err[bilinear] / np.abs(ref[bilinear])
+    assert np.quantile(rel, 0.999) <= 2e-6
+    assert np.array_equal(np.isnan(ours[bilinear]), np.isnan(ref[bilinear]))
+
+
 def test_builtin_metadata():
     he3 = dh.load_table("HE-3D-FEM-22")
     assert he3.source == "dclab"
@@ -83,7 +128,10 @@ def test_linear_table_is_exact(linear_table):
     e = dh.get_emodulus(deform, area, **kw)
     grid = linear_table.grid()
     bound = grid.dy**2 / 8 * 20 * 0.1
-    assert np.max(np.abs(e - expected)) <= bound
+    # plus the rounding of the single-precision lookup (WORK_DTYPE): a
+    # few units in the last place of the largest modulus
+    rounding = 8 * np.finfo(np.float32).eps * np.max(np.abs(expected))
+    assert np.max(np.abs(e - expected)) <= bound + rounding
     assert np.max(np.abs(e - expected)) > bound / 10  # the bound is tight
     # outside the support: NaN
     with pytest.warns(dh.YoungsModulusLookupTableExceededWarning):
