@@ -79,7 +79,9 @@ def flow_units(scene: Scene) -> dict:
     """Scene quantities in the solver's units (µm, ms, Pa)"""
     rc = scene.channel_radius
     q = scene.flow_rate * 1e6  # uL/s -> um^3/ms
-    mean = q / (math.pi * rc**2)
+    section = (math.pi * rc**2 if scene.geometry == "cylinder"
+               else scene.channel_width**2)
+    mean = q / section
     fl = scene.fluid
     if fl.model == "newtonian":
         consistency, n = fl.viscosity, 1.0  # [mPa s] = [Pa ms]

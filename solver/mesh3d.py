@@ -1,0 +1,117 @@
+"""Meshes of the square channel with a spherical cell (NGSolve, netgen OCC)
+
+x is the flow direction, (y, z) the cross-section, the channel's axis and
+the cell's centre at the origin. The cell is centred, so the problem has
+the symmetries of the square cross-section (and none fore and aft: the
+steady shape is bullet-like). Two symmetric parts are meshed:
+
+- ``"eighth"``: ``0 <= z <= y <= W/2``, mirror planes z = 0 ("mirror_z")
+  and y = z ("mirror_d", normal (0, -1, 1)/sqrt 2), the wall y = W/2;
+- ``"quarter"``: ``0 <= y, z <= W/2``, mirror planes y = 0 ("mirror_y")
+  and z = 0 ("mirror_z"), the walls y = W/2 and z = W/2.
+
+Boundaries besides the mirrors: "inlet" (x = -L), "outlet" (x = L),
+"wall", "interface" (the cell's surface); materials "fluid" and "cell".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Literal
+
+Domain = Literal["eighth", "quarter"]
+
+#: Copies of each symmetric part that make the whole channel
+MULTIPLICITY = {"eighth": 8, "quarter": 4}
+
+#: Unit normals of the mirror planes
+MIRROR_NORMALS = {"mirror_y": (0.0, 1.0, 0.0), "mirror_z": (0.0, 0.0, 1.0),
+                  "mirror_d": (0.0, -1 / math.sqrt(2), 1 / math.sqrt(2))}
+
+#: Mesh presets of the square channel: element size on and in the cell
+#: (fraction of the cell radius), far away (fraction of W/2), channel
+#: half length (multiple of W/2), geometry order. Coarser than the
+#: cylinder's: a 3D point costs what hundreds of 2D points cost.
+PRESETS_3D = {
+    "coarse": dict(cell=1 / 3, far=0.5, length=6.0, order=2),
+    "medium": dict(cell=1 / 5, far=0.35, length=8.0, order=2),
+    "fine": dict(cell=1 / 8, far=0.25, length=10.0, order=2),
+}
+
+
+@dataclass(frozen=True)
+class MeshSpec3D:
+    """Sizes of a square-channel mesh [µm]"""
+    half_width: float
+    cell_radius: float
+    h_cell: float
+    h_far: float
+    half_length: float
+    order: int = 2
+
+    @classmethod
+    def from_preset(cls, half_width: float, cell_radius: float,
+                    resolution: str = "medium") -> "MeshSpec3D":
+        p = PRESETS_3D[resolution]
+        gap = half_width - cell_radius
+        h_cell = min(p["cell"] * cell_radius, max(gap, 0.1 * cell_radius))
+        return cls(half_width=half_width, cell_radius=cell_radius,
+                   h_cell=h_cell, h_far=p["far"] * half_width,
+                   half_length=p["length"] * half_width, order=p["order"])
+
+
+def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
+                cell: bool = True):
+    """NGSolve mesh of one symmetric part of the channel with the cell
+
+    Parameters
+    ----------
+    spec
+        Mesh sizes
+    domain
+        "eighth" or "quarter" (see the module docstring)
+    cell
+        Mesh the cell too (material "cell"); without it the sphere is a
+        hole whose surface is the boundary "interface"
+
+    Returns
+    -------
+    mesh
+        Curved to ``spec.order``
+    """
+    import ngsolve as ng
+    from netgen import occ
+    a, r, L = spec.half_width, spec.cell_radius, spec.half_length
+    if domain not in MULTIPLICITY:
+        raise ValueError(f"Unknown domain {domain!r} (eighth or quarter)!")
+    box = occ.Box(occ.Pnt(-L, 0, 0), occ.Pnt(L, a, a))
+    box.faces.Min(occ.X).name = "inlet"
+    box.faces.Max(occ.X).name = "outlet"
+    box.faces.Max(occ.Y).name = "wall"
+    box.faces.Min(occ.Z).name = "mirror_z"
+    if domain == "quarter":
+        box.faces.Max(occ.Z).name = "wall"
+        box.faces.Min(occ.Y).name = "mirror_y"
+        part = box
+    else:
+        half = occ.HalfSpace(occ.Pnt(0, 0, 0), occ.Vec(0, -1, 1))
+        half.faces.name = "mirror_d"
+        part = box * half
+    sphere = occ.Sphere(occ.Pnt(0, 0, 0), r)
+    sphere.faces.name = "interface"
+    fluid = part - sphere
+    fluid.mat("fluid")
+    if cell:
+        solid = part * sphere
+        solid.mat("cell")
+        solid.solids.maxh = spec.h_cell
+        shape = occ.Glue([fluid, solid])
+    else:
+        shape = fluid
+    for face in shape.faces:
+        if face.name == "interface":
+            face.maxh = spec.h_cell
+    geo = occ.OCCGeometry(shape)
+    mesh = ng.Mesh(geo.GenerateMesh(maxh=spec.h_far, grading=0.3))
+    mesh.Curve(spec.order)
+    return mesh

@@ -1,0 +1,80 @@
+"""Square channel in 3D on very coarse meshes (needs the solver extra)
+
+Independent references: the quarter domain for the eighth's diagonal
+mirror, Faxen's law for a small sphere, mass conservation of the inflow.
+"""
+import numpy as np
+import pytest
+
+ng = pytest.importorskip("ngsolve")
+
+from dclab_hyperlut.solver import Fluid, Scene  # noqa: E402
+from dclab_hyperlut.solver import duct, square  # noqa: E402
+from dclab_hyperlut.solver.mesh3d import (MeshSpec3D,  # noqa: E402
+                                          square_mesh)
+
+NEWTONIAN = Fluid("newtonian", viscosity=15.0)
+
+
+def test_eighth_equals_quarter():
+    """The diagonal mirror (penalty) against the quarter's two
+    axis-aligned mirrors, same preset: rigid sphere, r/(W/2) = 0.4"""
+    scene = Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
+                  resolution="coarse")
+    eighth = square.rigid_cell_speed(scene, "eighth")
+    quarter = square.rigid_cell_speed(scene, "quarter")
+    # the two meshes differ; their difference is the discretisation's
+    # (0.1 %), the medium preset's is the same
+    assert eighth.cell_speed == pytest.approx(quarter.cell_speed, rel=3e-3)
+
+
+def test_small_sphere_follows_faxen():
+    """U = w(0) + r^2/6 lap w(0) = w_max - r^2 G / (6 eta); the walls add
+    O(lambda^5) (Haberman-Sayre in the tube: 2e-4 at lambda = 0.2)"""
+    scene = Scene(geometry="square", radius=2.0, fluid=NEWTONIAN,
+                  resolution="medium")
+    flow = duct.developed_flow(scene)
+    faxen = flow.max_speed - 2.0**2 * flow.pressure_gradient / (6 * 15.0)
+    res = square.rigid_cell_speed(scene)
+    assert res.cell_speed * 1e3 == pytest.approx(faxen, rel=2e-3)
+    assert res.max_speed * 1e3 == pytest.approx(flow.max_speed, rel=1e-12)
+
+
+@pytest.mark.parametrize("domain", ["eighth", "quarter"])
+def test_inflow_flow_rate(domain):
+    """The developed profile on the inlet's P2 elements carries the flow
+    rate before its scaling to the coarse face mesh's error (2e-4 with
+    elements of half the half width), and the outlet the same after a
+    Stokes solve of the empty channel"""
+    scene = Scene(geometry="square", fluid=NEWTONIAN, flow_rate=0.16,
+                  channel_width=30)
+    spec = MeshSpec3D.from_preset(15.0, 3.0, "coarse")
+    mesh = square_mesh(spec, domain, cell=True)  # the cell as fluid
+    V = square.velocity_space(mesh, moving="none")
+    X = V * ng.H1(mesh, order=1)
+    (u, p), (v, q) = X.TnT()
+    a = ng.BilinearForm(X)
+    a += (15.0 * ng.InnerProduct(ng.Grad(u), ng.Grad(v)) - p * ng.div(v)
+          - q * ng.div(u)) * ng.dx
+    pen = square.mirror_penalty(u, v, mesh, 15.0)
+    if pen is not None:
+        a += pen
+    a.Assemble()
+    gf = ng.GridFunction(X)
+    flow = duct.developed_flow(scene)
+    mult = 8 if domain == "eighth" else 4
+    scale = square.set_inflow(gf.components[0], flow, mult)
+    assert scale == pytest.approx(1.0, abs=1e-3)
+    res = gf.vec.CreateVector()
+    a.Apply(gf.vec, res)
+    gf.vec.data -= a.mat.Inverse(square.pressure_freedofs(X),
+                                 inverse="umfpack") * res
+    out = mult * ng.Integrate(gf.components[0][0], mesh,
+                              definedon=mesh.Boundaries("outlet"))
+    assert out == pytest.approx(flow.flow_rate, rel=1e-6)
+    # the empty channel keeps the developed profile (to the mesh's error)
+    pts = mesh(np.zeros(5), np.linspace(0, 14, 5), np.zeros(5))
+    w = np.asarray(gf.components[0](pts))[:, 0]
+    np.testing.assert_allclose(
+        w, flow.velocity(np.linspace(0, 14, 5), 0), rtol=2e-2,
+        atol=1e-2 * flow.max_speed)
