@@ -88,6 +88,9 @@ class RunResult:
     area_um: float | None = None
     deform: float | None = None
     volume: float | None = None
+    #: volume from revolving the projected contour, as RT-DC computes it
+    #: (equal to the volume in the cylinder) [µm³]
+    volume_rotational: float | None = None
     inert_ratio: float | None = None
     strain_along: float | None = None
     strain_across: float | None = None
@@ -117,8 +120,8 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
     Parameters
     ----------
     scene
-        The scene (geometry "cylinder"; "square" comes with its own
-        solver)
+        The scene, geometry "cylinder" or "square" (3D, without
+        remeshing yet: it stops where the fluid mesh tangles)
     num_threads
         NGSolve threads (keep 1 when running one process per core)
 
@@ -162,10 +165,6 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
     from .axisym import AxisymmetricFSI, NewtonReport
     from .fluid_remesh import edge_turns, remesh_fluid
     from .remesh import remesh
-    if scene.geometry != "cylinder":
-        raise NotImplementedError(
-            "The square channel is not implemented yet (issue #5); use "
-            "geometry 'cylinder'.")
     targets = sorted({float(e) for e in emoduli}, reverse=True)
     if not targets or min(targets) <= 0:
         raise ValueError(f"Young's moduli must be positive, got {emoduli}")
@@ -194,7 +193,11 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
             t0 = time.perf_counter()
             yield res
 
-    model = AxisymmetricFSI(scene.with_(emodulus=targets[0]))
+    if scene.geometry == "cylinder":
+        model = AxisymmetricFSI(scene.with_(emodulus=targets[0]))
+    else:
+        from .square import SquareFSI
+        model = SquareFSI(scene.with_(emodulus=targets[0]))
 
     def solve(maxit=NEWTON_MAXIT, patience=None):
         try:
@@ -205,6 +208,8 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
 
     def try_remesh():
         """A fresh mesh of the current state, or None when that fails"""
+        if scene.geometry != "cylinder":
+            return None, None  # the square channel has no remeshing yet
         turn = float(np.max(edge_turns(model))) / model.spec.max_turn
         ways = ([remesh_fluid, remesh] if turn <= FULL_REMESH_TURN
                 else [remesh, remesh_fluid])
@@ -247,6 +252,8 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
         when remeshing failed (the old mesh is kept)"""
         nonlocal model, history, remeshed_at
         remeshed_at = e_now
+        if scene.geometry != "cylinder":
+            return None  # no remeshing in the square channel yet
         new, final = try_remesh()
         if new is None:
             stats["remesh_failures"] += 1
@@ -329,18 +336,30 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
         for key, value in obs.as_dict().items():
             setattr(result, key, value)
         result.contour = obs.contour.tolist()
-        stress = surface_stresses(model)
-        result.peak_surface_pressure = stress.peak_pressure
-        result.peak_surface_shear = stress.peak_shear
+        if scene.geometry == "cylinder":
+            result.volume_rotational = result.volume
+            stress = surface_stresses(model)
+            result.peak_surface_pressure = stress.peak_pressure
+            result.peak_surface_shear = stress.peak_shear
+        else:
+            result.volume_rotational = model.last_shape.volume_rotational
         result.seconds = time.perf_counter() - t0
         t0 = time.perf_counter()
         yield result
 
 
 def measure(model):
-    """Shape observables of the current state of an AxisymmetricFSI"""
+    """Shape observables of the current state of a model
+
+    For a :class:`~.square.SquareFSI` the whole shape (with the diagonal
+    contour and the rotational volume) is kept as ``model.last_shape``.
+    """
     import ngsolve as ng
     from .remesh import deformed_contour
+    if model.scene.geometry == "square":
+        from .square import measure as measure_square
+        model.last_shape = measure_square(model)
+        return model.last_shape.shape
     mesh = model.mesh
     d = model.gf.components[2]
     half = deformed_contour(model, np.linspace(0, 1, CONTOUR_POINTS))

@@ -19,7 +19,6 @@ Internal units as in the solver: µm, ms, Pa.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 import time
 
 import numpy as np
@@ -28,6 +27,7 @@ from .duct import DevelopedFlow, developed_flow
 from .mesh3d import (MIRROR_NORMALS, MULTIPLICITY, Domain, MeshSpec3D,
                      square_mesh)
 from .scene import Scene
+from .steady import SteadyFSI, flow_units
 
 #: Penalty of the diagonal mirror, relative to eta / h. The penalty is
 #: not consistent: the mirror leaks ``u.n = p h / (MIRROR_PENALTY eta)``,
@@ -159,7 +159,6 @@ def rigid_cell_speed(scene: Scene, domain: Domain = "eighth",
         Mesh sizes (default: the scene's resolution preset)
     """
     import ngsolve as ng
-    from .axisym import flow_units
     t0 = time.perf_counter()
     if scene.fluid.model != "newtonian":
         raise ValueError("rigid_cell_speed needs a Newtonian fluid!")
@@ -208,3 +207,220 @@ def rigid_cell_speed(scene: Scene, domain: Domain = "eighth",
     speed = -drag(g0) / drag(g1)
     return RigidSpeed(cell_speed=speed * 1e-3, max_speed=flow.max_speed * 1e-3,
                       ndof=X.ndof, seconds=time.perf_counter() - t0)
+
+
+class SquareFSI(SteadyFSI):
+    """The discrete steady problem of a cell in the square channel (3D)
+
+    The formulation of :class:`~.axisym.AxisymmetricFSI` in Cartesian
+    coordinates on one symmetric part of the channel (:mod:`.mesh3d`):
+    P2/P1 Taylor-Hood fluid in the lab frame pulled back with
+    ``F = I + grad d``, the mesh motion a barrier extension of the cell's
+    displacement, an incompressible neo-Hookean (or Saint
+    Venant-Kirchhoff) cell with a continuous P1 pressure, the cell speed
+    U fixed by zero mean axial displacement of the cell. The diagonal
+    mirror holds ``u . n = d . n = 0`` by penalties
+    (:data:`MIRROR_PENALTY`). No remeshing (yet): the fluid mesh tangles
+    at large deformation.
+
+    Parameters
+    ----------
+    scene
+        Geometry "square"
+    spec
+        Mesh sizes (default: the scene's resolution preset)
+    domain
+        "eighth" (default) or "quarter"
+    """
+
+    def __init__(self, scene: Scene, spec: MeshSpec3D | None = None,
+                 domain: Domain = "eighth"):
+        import ngsolve as ng
+        if scene.geometry != "square":
+            raise ValueError("SquareFSI needs geometry 'square'")
+        self.ng = ng
+        self.scene = scene
+        self.domain = domain
+        self.multiplicity = MULTIPLICITY[domain]
+        self.units = flow_units(scene)
+        self.spec = spec or MeshSpec3D.from_preset(
+            scene.channel_width / 2, scene.radius, scene.resolution)
+        self.mesh = mesh = square_mesh(self.spec, domain, cell=True)
+        names = set(mesh.GetBoundaries())
+        order = self.spec.order
+        V = ng.VectorH1(
+            mesh, order=order, definedon="fluid",
+            dirichletx="wall|inlet|interface",
+            dirichlety="|".join(["wall|inlet|interface|outlet"]
+                                + (["mirror_y"] if "mirror_y" in names
+                                   else [])),
+            dirichletz="wall|inlet|interface|outlet|mirror_z")
+        Pf = ng.H1(mesh, order=order - 1, definedon="fluid")
+        D = ng.VectorH1(
+            mesh, order=order, dirichletx="wall|inlet|outlet",
+            dirichlety="|".join(["wall|inlet|outlet"]
+                                + (["mirror_y"] if "mirror_y" in names
+                                   else [])),
+            dirichletz="wall|inlet|outlet|mirror_z")
+        Ps = ng.H1(mesh, order=order - 1, definedon="cell")
+        N = ng.NumberSpace(mesh)
+        self.X = ng.FESpace([V, Pf, D, Ps, N])
+        self.gf = ng.GridFunction(self.X)
+        self.lift = ng.GridFunction(V)  # e_x on the interface
+        self.lift.Set(ng.CF((1, 0, 0)),
+                      definedon=mesh.Boundaries("interface"))
+        self._mu = ng.Parameter(self.units["mu"])
+        self._power = ng.Parameter(1.0)  # 0: Newtonian at K, 1: power law
+        self._p_out = ng.Parameter(0.0)
+        self._build_forms()
+        self.set_inflow()
+
+    def _build_forms(self):
+        from .axisym import EXTENSION_VOLUME, EXTENSION_WEIGHT
+        ng = self.ng
+        mesh = self.mesh
+        sc = self.scene
+        (u, p, d, ps, U), (v, q, e, qs, W) = self.X.TnT()
+        I3 = ng.Id(3)
+        F = I3 + ng.Grad(d)
+        J = ng.Det(F)
+        Finv = ng.Inv(F)
+        gu = (ng.Grad(u) + U * ng.Grad(self.lift)) * Finv
+        Du = 0.5 * (gu + gu.trans)
+        eta = self.viscosity(2 * ng.InnerProduct(Du, Du))
+        gw = (ng.Grad(v) + ng.Grad(e)) * Finv
+        fluid = (2 * eta * ng.InnerProduct(Du, gw) - p * ng.Trace(gw)
+                 - q * ng.Trace(gu)) * J
+        if sc.inertia:
+            uu = u + U * self.lift
+            rel = uu - U * ng.CF((1, 0, 0))
+            fluid += self.units["rho"] * ng.InnerProduct(gu * rel,
+                                                         v + e) * J
+        mu = self._mu
+        if sc.material == "neo-hookean":
+            P = mu * (F - Finv.trans) + ps * J * Finv.trans
+        else:
+            E2 = 0.5 * (F.trans * F - I3)
+            P = 2 * mu * F * E2 + ps * J * Finv.trans
+        vol = J - 1
+        if sc.bulk_modulus:
+            vol = vol - ps / (sc.bulk_modulus * 1e3)
+        solid = ng.InnerProduct(P, ng.Grad(e)) + qs * vol
+        h = ng.specialcf.mesh_size
+        weight = EXTENSION_WEIGHT * mu * (self.spec.h_cell / h)**2
+        energy = 0.5 * weight * (ng.InnerProduct(F, F) / J**(2 / 3) - 3
+                                 + EXTENSION_VOLUME * (J - 1 - ng.log(J)))
+        a = ng.BilinearForm(self.X)
+        a += fluid.Compile() * ng.dx(definedon=mesh.Materials("fluid"),
+                                     bonus_intorder=2)
+        a += ng.Variation(energy.Compile()
+                          * ng.dx(definedon=mesh.Materials("fluid")))
+        a += solid.Compile() * ng.dx(definedon=mesh.Materials("cell"),
+                                     bonus_intorder=2)
+        a += W * d[0] * ng.dx(definedon=mesh.Materials("cell"))
+        a += self._p_out * v[0] * ng.ds(definedon=mesh.Boundaries("outlet"))
+        pen_u = mirror_penalty(u, v, mesh, self.units["K"])
+        if pen_u is not None:
+            a += pen_u
+            a += mirror_penalty(d, e, mesh, mu)
+        self.a = a
+
+    def set_inflow(self):
+        """Developed flow of the fluid (Newtonian at K while the power is
+        off) at the inlet, and the outlet pressure that puts the pressure
+        at the cell near zero"""
+        fluid = self.scene.fluid
+        if self._power.Get() == 0 and fluid.model == "power-law":
+            from .scene import Fluid
+            fluid = Fluid("newtonian", viscosity=self.units["K"], m=None,
+                          n=None)
+        flow = developed_flow(self.scene.with_(fluid=fluid))
+        self.flow = flow
+        self.gf.components[0].vec[:] = 0
+        set_inflow(self.gf.components[0], flow, self.multiplicity)
+        self._p_out.Set(-flow.pressure_gradient * self.spec.half_length)
+
+    def newton(self, *args, **kwargs):
+        """Newton's method of :class:`SteadyFSI` on the free dofs without
+        the isolated pressure nodes"""
+        if kwargs.get("freedofs") is None:
+            kwargs["freedofs"] = self._free()
+        return super().newton(*args, **kwargs)
+
+    def flow_dofs(self):
+        """Free degrees of freedom of the flow (u, p) alone"""
+        free = self.ng.BitArray(self._free())
+        start = self.X.components[0].ndof + self.X.components[1].ndof
+        for i in range(start, self.X.ndof):
+            free[i] = False
+        return free
+
+    def _free(self):
+        if getattr(self, "_free_cache", None) is None:
+            self._free_cache = pressure_freedofs(self.X)
+        return self._free_cache
+
+
+@dataclass
+class SquareShape:
+    """Shape of a cell in the square channel (:func:`measure`)"""
+    #: RT-DC's observables of the projected contour (the outline in the
+    #: plane z = 0, the camera looking along z), with the true volume
+    shape: "ShapeObservables"
+    #: volume from revolving the projected contour, as RT-DC does [µm³]
+    volume_rotational: float
+    #: half contour (x, rho) in the diagonal plane y = z, rho the
+    #: distance from the axis [µm]
+    diagonal: np.ndarray
+
+
+def deformed_section(model: SquareFSI, direction: tuple[float, float],
+                     points: int) -> np.ndarray:
+    """Deformed cell contour in the plane of the axis and `direction`
+
+    Parameters
+    ----------
+    direction
+        Unit vector (y, z) of the plane's transverse direction: (1, 0)
+        for the mirror plane z = 0, (1, 1)/sqrt 2 for the diagonal
+    points
+        Points from the rear (x = -r) to the front (x = r)
+
+    Returns
+    -------
+    contour
+        (x, rho) of the deformed points, rho along `direction` [µm]
+    """
+    ng = model.ng
+    r = model.scene.radius * (1 - 1e-9)
+    theta = np.linspace(np.pi, 0, points)
+    cy, cz = direction
+    X = np.column_stack([r * np.cos(theta), r * np.sin(theta) * cy,
+                         r * np.sin(theta) * cz])
+    d = model.gf.components[2]
+    pts = model.mesh(X[:, 0], X[:, 1], X[:, 2])
+    disp = np.asarray(d(pts)).reshape(-1, 3)
+    x = X + disp
+    rho = x[:, 1] * cy + x[:, 2] * cz
+    return np.column_stack([x[:, 0], rho])
+
+
+def measure(model: SquareFSI, points: int = 2001) -> SquareShape:
+    """RT-DC's observables of the current state of a SquareFSI
+
+    The projected outline of a cell that is convex in each cross-section
+    and mirror symmetric in z is its section with the plane z = 0; the
+    volume is integrated on the deformed cell.
+    """
+    import ngsolve as ng
+    from .observables import shape_observables
+    half = deformed_section(model, (1.0, 0.0), points)
+    d = model.gf.components[2]
+    jac = ng.Det(ng.Id(3) + ng.Grad(d))
+    volume = model.multiplicity * ng.Integrate(
+        jac, model.mesh, definedon=model.mesh.Materials("cell"), order=6)
+    shape = shape_observables(half, model.scene.radius, volume=volume)
+    rotational = shape_observables(half, model.scene.radius).volume
+    diag = deformed_section(model, (2**-0.5, 2**-0.5), points)
+    return SquareShape(shape=shape, volume_rotational=rotational,
+                       diagonal=diag)

@@ -1,0 +1,214 @@
+"""What the steady fluid-structure models share (NGSolve)
+
+The discrete problems of :mod:`.axisym` (cylinder, meridian plane) and
+:mod:`.square` (square channel, 3D) have the same unknowns, in this order:
+fluid velocity (without the cell's part), fluid pressure, displacement
+(cell and mesh motion), cell pressure, cell speed U. This module holds
+their solver: Newton's method with backtracking against an inverted
+mesh, the linear solves (with static condensation when the cell's
+element is condensed), the fluid's viscosity law and the mesh quality.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import logging
+import math
+
+import numpy as np
+
+from .scene import Scene
+
+logger = logging.getLogger(__name__)
+
+
+class SolverError(RuntimeError):
+    """The steady state was not found (see the message for why)"""
+
+
+@dataclass
+class NewtonReport:
+    converged: bool
+    iterations: int
+    residual: float
+    reason: str = ""
+
+
+def flow_units(scene: Scene) -> dict:
+    """Scene quantities in the solver's units (µm, ms, Pa)"""
+    rc = scene.channel_radius
+    q = scene.flow_rate * 1e6  # uL/s -> um^3/ms
+    section = (math.pi * rc**2 if scene.geometry == "cylinder"
+               else scene.channel_width**2)
+    mean = q / section
+    fl = scene.fluid
+    if fl.model == "newtonian":
+        consistency, n = fl.viscosity, 1.0  # [mPa s] = [Pa ms]
+    else:
+        # eta [Pa s] = m gamma[1/s]^(n-1) -> eta [Pa ms] = m 1e3^n g^(n-1)
+        consistency, n = fl.m * 1e3**fl.n, fl.n
+    return {"rc": rc, "q": q, "mean_speed": mean, "K": consistency, "n": n,
+            "gamma_min": fl.shear_rate_min * 1e-3,
+            "mu": scene.emodulus * 1e3 / 3,
+            "rho": scene.density * 1e-6}
+
+
+class SteadyFSI:
+    """Base of the steady models; subclasses build :attr:`X`, :attr:`gf`,
+    :attr:`a`, :attr:`units`, :attr:`_mu`, :attr:`_power`, :attr:`mesh`
+    and set :attr:`condensed`"""
+
+    condensed = False
+
+    def viscosity(self, gamma2):
+        """Effective viscosity [Pa ms] for squared shear rate [1/ms^2]"""
+        u = self.units
+        n_eff = 1 + self._power * (u["n"] - 1)
+        return u["K"] * (gamma2 + u["gamma_min"]**2)**((n_eff - 1) / 2)
+
+
+    # --- solve ----------------------------------------------------------
+    def newton(self, tol: float = 1e-9, maxit: int = 25,
+               rtol: float = 1e-11, freedofs=None,
+               shift=None, patience: int | None = None) -> NewtonReport:
+        """Newton's method with UMFPACK; converged when the update is
+        below `tol` relative to the solution, or the residual (free
+        degrees of freedom) dropped below `rtol` times its initial value;
+        `shift` (a vector) is subtracted from the residual (homotopy);
+        with `patience`, Newton gives up when the residual is still above
+        1e-3 of its initial value after that many steps (a step from
+        within the basin of the solution converges quadratically)
+        """
+        ng = self.ng
+        vec = self.gf.vec
+        res = vec.CreateVector()
+        du = vec.CreateVector()
+        free = self.X.FreeDofs() if freedofs is None else freedofs
+        proj = ng.Projector(free, True)
+        r0 = None
+
+        def residual() -> float:
+            self.a.Apply(vec, res)
+            if shift is not None:
+                res.data -= shift
+            res.data = proj * res  # Dirichlet rows are not equations
+            return ng.Norm(res)
+
+        for it in range(1, maxit + 1):
+            rnorm = residual()
+            if r0 is None:
+                r0 = max(rnorm, 1e-300)
+            elif rnorm < rtol * r0:
+                return NewtonReport(True, it - 1, rnorm / r0)
+            elif patience is not None and it > patience and rnorm > 1e-3 * r0:
+                return NewtonReport(False, it - 1, rnorm / r0,
+                                    f"Newton too slow (residual "
+                                    f"{rnorm / r0:.1e} after {it - 1} steps)")
+            self.a.AssembleLinearization(vec)
+            self._solve_linearization(free, res, du)
+            vec.data -= du
+            # backtracking: halve the step while the residual explodes or
+            # the fluid mesh inverts (the barrier is infinite only at the
+            # points where it is integrated)
+            lam = 1.0
+            while lam > 1 / 64:
+                trial = residual()
+                if (math.isfinite(trial) and trial < 10 * rnorm
+                        and self.min_jacobian() > 0):
+                    break
+                lam /= 2
+                vec.data += lam * du
+            du.data *= lam
+            step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
+            if logger.isEnabledFor(logging.DEBUG):
+                logger.debug("  Newton %d: residual %.3e, step %.3e, "
+                             "damping %g, min J %.3f", it, rnorm / r0, step,
+                             lam, self.min_jacobian())
+            if not math.isfinite(step):
+                return NewtonReport(False, it, float("nan"), "NaN in Newton")
+            if it > 3 and rnorm > 1e3 * r0:
+                return NewtonReport(False, it, rnorm / r0, "Newton diverges")
+            if step < tol:
+                return NewtonReport(True, it, residual() / r0)
+        last = residual() / r0
+        if last < rtol:
+            return NewtonReport(True, maxit, last)
+        return NewtonReport(False, maxit, last,
+                            f"no convergence in {maxit} Newton steps")
+
+    def _solve_linearization(self, free, res, du) -> None:
+        """du = J^-1 res on the free dofs (res: residual, zero elsewhere)"""
+        ng = self.ng
+        if not self.condensed:
+            inv = self.a.mat.Inverse(free, inverse="umfpack")
+            du.data = inv * res
+            return
+        coupling = ng.BitArray(self.X.FreeDofs(coupling=True))
+        coupling &= free
+        inv = self.a.mat.Inverse(coupling, inverse="umfpack")
+        rhs = res.CreateVector()
+        rhs.data = res
+        rhs.data += self.a.harmonic_extension_trans * rhs
+        du.data = inv * rhs
+        du.data += self.a.harmonic_extension * du
+        du.data += self.a.inner_solve * rhs
+        du.data = ng.Projector(free, True) * du
+
+    def flow_dofs(self):
+        """Free degrees of freedom of the flow (u, p) alone"""
+        free = self.ng.BitArray(self.X.FreeDofs())
+        start = self.X.components[0].ndof + self.X.components[1].ndof
+        for i in range(start, self.X.ndof):
+            free[i] = False
+        return free
+
+    def set_emodulus(self, emodulus: float) -> None:
+        """Young's modulus [kPa] of the next solve"""
+        self._mu.Set(emodulus * 1e3 / 3)
+
+    def speed(self) -> float:
+        """Cell speed U [µm/ms = mm/s] in the lab frame"""
+        return float(self.gf.components[4].vec[0])
+
+    def _points(self):
+        """Quadrature points of all volume elements"""
+        ng = self.ng
+        kind = ng.TRIG if self.mesh.dim == 2 else ng.TET
+        return self.mesh.MapToAllElements(ng.IntegrationRule(kind, 4),
+                                          ng.VOL)
+
+    def mesh_quality(self) -> dict:
+        """Distortion of the mesh motion ``I + grad d`` since the last mesh
+
+        Returns
+        -------
+        quality
+            ``{"fluid": (min J, max |F|^2 / (dim J^(2/dim))), "cell":
+            (...)}`` at quadrature points; the distortion is 1 for a
+            similarity and grows with the shear and stretch of the
+            elements
+        """
+        ng = self.ng
+        dim = self.mesh.dim
+        d = self.gf.components[2]
+        F = ng.Id(dim) + ng.Grad(d)
+        J = ng.Det(F)
+        pts = self._points()
+        mats = self.mesh.GetMaterials()
+        out = {}
+        for name in ("fluid", "cell"):
+            mask = ng.CF([1.0 if m == name else 0.0 for m in mats])
+            distortion = ng.InnerProduct(F, F) / (dim * J**(2 / dim))
+            vals = np.asarray(ng.CF((J, distortion,
+                                     mask))(pts)).reshape(-1, 3)
+            vals = vals[vals[:, 2] > 0.5]
+            out[name] = (float(vals[:, 0].min()), float(vals[:, 1].max()))
+        return out
+
+    def min_jacobian(self) -> float:
+        """Smallest det(grad x) of the fluid mesh motion (quadrature points)
+        """
+        ng = self.ng
+        d = self.gf.components[2]
+        J = ng.Det(ng.Id(self.mesh.dim) + ng.Grad(d))
+        vals = J(self._points())
+        return float(np.min(vals))
