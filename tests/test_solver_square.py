@@ -78,3 +78,53 @@ def test_inflow_flow_rate(domain):
     np.testing.assert_allclose(
         w, flow.velocity(np.linspace(0, 14, 5), 0), rtol=2e-2,
         atol=1e-2 * flow.max_speed)
+
+
+@pytest.fixture(scope="module")
+def seed_square():
+    """The seed cell in the square channel, coarse, solved at 1000 and
+    5 kPa (one model, Newtonian start, then the power law)"""
+    from dclab_hyperlut.solver.square import SquareFSI, measure
+    model = SquareFSI(Scene(geometry="square", emodulus=1000.0,
+                            resolution="coarse"))
+    model._power.Set(0.0)
+    model.set_inflow()
+    assert model.newton().converged
+    model._power.Set(1.0)
+    model.set_inflow()
+    assert model.newton(maxit=40).converged
+    stiff = (model.speed(), measure(model))
+    model.set_emodulus(5.0)
+    assert model.newton(maxit=30).converged
+    return model, stiff, measure(model)
+
+
+def test_stiff_cell_is_the_rigid_sphere():
+    """Newtonian fluid: the FSI model's stiff cell against the two-solve
+    rigid sphere (a mesh without the cell), same preset"""
+    from dclab_hyperlut.solver.square import SquareFSI
+    scene = Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
+                  emodulus=1e4, resolution="coarse")
+    model = SquareFSI(scene)
+    assert model.newton().converged
+    rigid = square.rigid_cell_speed(scene)
+    assert model.speed() * 1e-3 == pytest.approx(rigid.cell_speed,
+                                                 rel=1e-4)
+
+
+def test_square_shape_and_volume(seed_square):
+    model, (_, stiff), soft = seed_square
+    r = model.scene.radius
+    # the undeformed sphere: no geometric deformation, its volume
+    assert stiff.shape.deform < 1e-5
+    assert stiff.shape.area_um == pytest.approx(np.pi * r**2, rel=1e-3)
+    assert stiff.shape.volume == pytest.approx(4 / 3 * np.pi * r**3,
+                                               rel=1e-3)
+    # incompressible: the volume stays
+    assert soft.shape.volume == pytest.approx(stiff.shape.volume, rel=1e-6)
+    assert 0.002 < soft.shape.deform < 0.01
+    # RT-DC's rotational volume underestimates (Wittwer 2022: -3.87 % to
+    # -0.06 % over HE-3D-FEM-22)
+    err = soft.volume_rotational / soft.shape.volume - 1
+    assert -0.0387 < err < -0.0006
+
