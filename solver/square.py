@@ -19,15 +19,20 @@ Internal units as in the solver: µm, ms, Pa.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import logging
+import shutil
 import time
 
 import numpy as np
 
 from .duct import DevelopedFlow, developed_flow
+from .observables import ShapeObservables, shape_observables
 from .mesh3d import (MIRROR_NORMALS, MULTIPLICITY, Domain, MeshSpec3D,
                      square_mesh)
 from .scene import Scene
 from .steady import SteadyFSI, flow_units
+
+logger = logging.getLogger(__name__)
 
 #: Penalty of the diagonal mirror, relative to eta / h. The penalty is
 #: not consistent: the mirror leaks ``u.n = p h / (MIRROR_PENALTY eta)``,
@@ -36,6 +41,15 @@ from .steady import SteadyFSI, flow_units
 #: 5e-4; from 1e8 to 1e10 the speed changes by 5e-6, and UMFPACK stays
 #: accurate up to 1e12 (measured)
 MIRROR_PENALTY = 1e10
+
+#: Compile the forms to machine code (NGSolve's ``realcompile``) when a
+#: C++ compiler is on the PATH: the Jacobian's assembly takes 0.33 s
+#: instead of 1.13 s (coarse seed, 7381 dofs), for 20-25 s of compiling
+#: per model (measured); False: NGSolve's expression trees
+REALCOMPILE = shutil.which("c++") is not None or shutil.which("g++") is not None
+
+#: Extra quadrature order of the fluid and cell forms (the cylinder's is 2)
+BONUS_INTORDER = 2
 
 #: Grid points per half width of the sampled inflow profile
 INFLOW_SAMPLES = 256
@@ -209,6 +223,18 @@ def rigid_cell_speed(scene: Scene, domain: Domain = "eighth",
                       ndof=X.ndof, seconds=time.perf_counter() - t0)
 
 
+def _compiled(cf):
+    """`cf` compiled to machine code if :data:`REALCOMPILE` and the
+    compiler works, else as NGSolve's expression tree"""
+    if REALCOMPILE:
+        try:
+            return cf.Compile(realcompile=True, wait=True)
+        except Exception as exc:  # no working compiler after all
+            logger.warning("realcompile failed (%s); the forms are "
+                           "interpreted", exc)
+    return cf.Compile()
+
+
 class SquareFSI(SteadyFSI):
     """The discrete steady problem of a cell in the square channel (3D)
 
@@ -311,12 +337,12 @@ class SquareFSI(SteadyFSI):
         energy = 0.5 * weight * (ng.InnerProduct(F, F) / J**(2 / 3) - 3
                                  + EXTENSION_VOLUME * (J - 1 - ng.log(J)))
         a = ng.BilinearForm(self.X)
-        a += fluid.Compile() * ng.dx(definedon=mesh.Materials("fluid"),
-                                     bonus_intorder=2)
-        a += ng.Variation(energy.Compile()
+        a += _compiled(fluid) * ng.dx(
+            definedon=mesh.Materials("fluid"), bonus_intorder=BONUS_INTORDER)
+        a += ng.Variation(_compiled(energy)
                           * ng.dx(definedon=mesh.Materials("fluid")))
-        a += solid.Compile() * ng.dx(definedon=mesh.Materials("cell"),
-                                     bonus_intorder=2)
+        a += _compiled(solid) * ng.dx(
+            definedon=mesh.Materials("cell"), bonus_intorder=BONUS_INTORDER)
         a += W * d[0] * ng.dx(definedon=mesh.Materials("cell"))
         a += self._p_out * v[0] * ng.ds(definedon=mesh.Boundaries("outlet"))
         pen_u = mirror_penalty(u, v, mesh, self.units["K"])
@@ -366,7 +392,7 @@ class SquareShape:
     """Shape of a cell in the square channel (:func:`measure`)"""
     #: RT-DC's observables of the projected contour (the outline in the
     #: plane z = 0, the camera looking along z), with the true volume
-    shape: "ShapeObservables"
+    shape: ShapeObservables
     #: volume from revolving the projected contour, as RT-DC does [µm³]
     volume_rotational: float
     #: half contour (x, rho) in the diagonal plane y = z, rho the
@@ -391,7 +417,6 @@ def deformed_section(model: SquareFSI, direction: tuple[float, float],
     contour
         (x, rho) of the deformed points, rho along `direction` [µm]
     """
-    ng = model.ng
     r = model.scene.radius * (1 - 1e-9)
     theta = np.linspace(np.pi, 0, points)
     cy, cz = direction
@@ -413,7 +438,6 @@ def measure(model: SquareFSI, points: int = 2001) -> SquareShape:
     volume is integrated on the deformed cell.
     """
     import ngsolve as ng
-    from .observables import shape_observables
     half = deformed_section(model, (1.0, 0.0), points)
     d = model.gf.components[2]
     jac = ng.Det(ng.Id(3) + ng.Grad(d))
