@@ -30,17 +30,19 @@ from .observables import ShapeObservables, shape_observables
 from .mesh3d import (MIRROR_NORMALS, MULTIPLICITY, Domain, MeshSpec3D,
                      square_mesh)
 from .scene import Scene
-from .steady import SteadyFSI, flow_units
+from .steady import SteadyFSI, flow_units, sparse_inverse
 
 logger = logging.getLogger(__name__)
 
-#: Penalty of the diagonal mirror, relative to eta / h. The penalty is
-#: not consistent: the mirror leaks ``u.n = p h / (MIRROR_PENALTY eta)``,
-#: and the pressure varies by G L along the channel (1e4 Pa): at 1e6 the
-#: leak was 6e-4 of the flow rate and moved a rigid sphere's speed by
-#: 5e-4; from 1e8 to 1e10 the speed changes by 5e-6, and UMFPACK stays
-#: accurate up to 1e12 (measured)
-MIRROR_PENALTY = 1e10
+#: Penalty of the diagonal mirror, relative to eta / h (or mu / h for
+#: the displacement). The penalty is not consistent: the mirror leaks
+#: ``u.n = p h / (MIRROR_PENALTY eta)``, and the pressure varies by G L
+#: along the channel (1e4 Pa): at 1e6 the leak was 6e-4 of the flow rate
+#: and moved a rigid sphere's speed by 5e-4; at 1e8 the speed is 5e-6
+#: from its limit (1e10, UMFPACK). At 1e10 MKL Pardiso loses the
+#: accuracy Newton needs (the FSI residual stalls at 7e-3); at 1e8 both
+#: solvers converge (measured)
+MIRROR_PENALTY = 1e8
 
 #: Compile the forms to machine code (NGSolve's ``realcompile``) when a
 #: C++ compiler is on the PATH: the Jacobian's assembly takes 0.33 s
@@ -54,8 +56,11 @@ BONUS_INTORDER = 2
 #: Grid points per half width of the sampled inflow profile
 INFLOW_SAMPLES = 256
 
-#: Sparse direct solver of NGSolve for the 3D systems
-INVERSE = "umfpack"
+#: Sparse direct solvers of the 3D systems, the first available one is
+#: used: MKL Pardiso (PyPI ``mkl``, in the ``solver`` extra) factorises
+#: the medium seed's Jacobian (19753 unknowns) in 0.76 s, UMFPACK in
+#: 9.1 s (one thread, measured)
+INVERSES = ("pardiso", "umfpack")
 
 
 def velocity_space(mesh, order: int = 2, moving: str = "interface"):
@@ -194,7 +199,7 @@ def rigid_cell_speed(scene: Scene, domain: Domain = "eighth",
     if pen is not None:
         a += pen
     a.Assemble()
-    inv = a.mat.Inverse(pressure_freedofs(X), inverse=INVERSE)
+    inv = sparse_inverse(a.mat, pressure_freedofs(X), INVERSES)
     lift = ng.GridFunction(X)
     lift.components[0].Set(ng.CF((1, 0, 0)),
                            definedon=mesh.Boundaries("interface"))
@@ -258,6 +263,8 @@ class SquareFSI(SteadyFSI):
     domain
         "eighth" (default) or "quarter"
     """
+
+    inverses = INVERSES
 
     def __init__(self, scene: Scene, spec: MeshSpec3D | None = None,
                  domain: Domain = "eighth"):

@@ -20,6 +20,27 @@ from .scene import Scene
 
 logger = logging.getLogger(__name__)
 
+_UNAVAILABLE: set[str] = set()
+
+
+def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
+    """NGSolve's sparse direct inverse, the first available of `preferred`
+
+    A solver NGSolve reports as not available (MKL Pardiso without the
+    PyPI package ``mkl``) is skipped, and remembered.
+    """
+    for name in preferred:
+        if name in _UNAVAILABLE:
+            continue
+        try:
+            return mat.Inverse(free, inverse=name)
+        except Exception as exc:
+            if "not available" not in str(exc):
+                raise
+            logger.info("%s is not available (%s)", name, exc)
+            _UNAVAILABLE.add(name)
+    raise RuntimeError(f"None of the sparse solvers {preferred} works")
+
 
 class SolverError(RuntimeError):
     """The steady state was not found (see the message for why)"""
@@ -58,6 +79,9 @@ class SteadyFSI:
     and set :attr:`condensed`"""
 
     condensed = False
+
+    #: Sparse direct solvers, the first available one is used
+    inverses: tuple[str, ...] = ("umfpack",)
 
     def viscosity(self, gamma2):
         """Effective viscosity [Pa ms] for squared shear rate [1/ms^2]"""
@@ -139,12 +163,12 @@ class SteadyFSI:
         """du = J^-1 res on the free dofs (res: residual, zero elsewhere)"""
         ng = self.ng
         if not self.condensed:
-            inv = self.a.mat.Inverse(free, inverse="umfpack")
+            inv = sparse_inverse(self.a.mat, free, self.inverses)
             du.data = inv * res
             return
         coupling = ng.BitArray(self.X.FreeDofs(coupling=True))
         coupling &= free
-        inv = self.a.mat.Inverse(coupling, inverse="umfpack")
+        inv = sparse_inverse(self.a.mat, coupling, self.inverses)
         rhs = res.CreateVector()
         rhs.data = res
         rhs.data += self.a.harmonic_extension_trans * rhs

@@ -71,7 +71,11 @@ def test_inflow_flow_rate(domain):
                                  inverse="umfpack") * res
     out = mult * ng.Integrate(gf.components[0][0], mesh,
                               definedon=mesh.Boundaries("outlet"))
-    assert out == pytest.approx(flow.flow_rate, rel=1e-6)
+    # the quarter conserves mass exactly (the constant is a pressure test
+    # function); the eighth's penalised mirror leaks p h / (penalty eta),
+    # 6e-6 of the flow rate at the penalty 1e8
+    leak = 1e-10 if domain == "quarter" else 2e3 / square.MIRROR_PENALTY
+    assert out == pytest.approx(flow.flow_rate, rel=leak)
     # the empty channel keeps the developed profile (to the mesh's error)
     pts = mesh(np.zeros(5), np.linspace(0, 14, 5), np.zeros(5))
     w = np.asarray(gf.components[0](pts))[:, 0]
