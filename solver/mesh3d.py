@@ -30,13 +30,21 @@ MIRROR_NORMALS = {"mirror_y": (0.0, 1.0, 0.0), "mirror_z": (0.0, 0.0, 1.0),
 
 #: Mesh presets of the square channel: element size on and in the cell
 #: (fraction of the cell radius), far away (fraction of W/2), channel
-#: half length (multiple of W/2), geometry order. Coarser than the
-#: cylinder's: a 3D point costs what hundreds of 2D points cost.
+#: half length (multiple of W/2), elements across the gap between the
+#: undeformed cell and the wall (on the wall next to the cell), geometry
+#: order. Coarser than the cylinder's: a 3D point costs what hundreds of
+#: 2D points cost. The coarse preset (for tests) leaves the gap to one
+#: element; two there move the seed cell's E against HE-3D-FEM-22 from
+#: +4.4 % to +0.7 % at 5 kPa (7381 -> 20320 unknowns, docs/square.md).
 PRESETS_3D = {
-    "coarse": dict(cell=1 / 3, far=0.5, length=6.0, order=2),
-    "medium": dict(cell=1 / 5, far=0.35, length=8.0, order=2),
-    "fine": dict(cell=1 / 8, far=0.25, length=10.0, order=2),
+    "coarse": dict(cell=1 / 3, far=0.5, length=6.0, gap=1, order=2),
+    "medium": dict(cell=1 / 5, far=0.35, length=8.0, gap=3, order=2),
+    "fine": dict(cell=1 / 8, far=0.25, length=10.0, gap=4, order=2),
 }
+
+#: Half length of the wall band next to the cell that is meshed at the
+#: gap's element size, as a multiple of the cell radius
+WALL_BAND = 1.5
 
 
 @dataclass(frozen=True)
@@ -48,16 +56,21 @@ class MeshSpec3D:
     h_far: float
     half_length: float
     order: int = 2
+    #: element size on the wall next to the cell (the gap between the
+    #: undeformed cell and the wall over the preset's elements across it)
+    h_wall: float | None = None
 
     @classmethod
     def from_preset(cls, half_width: float, cell_radius: float,
                     resolution: str = "medium") -> "MeshSpec3D":
         p = PRESETS_3D[resolution]
         gap = half_width - cell_radius
+        h_gap = max(gap / p["gap"], 0.05 * cell_radius)
         h_cell = min(p["cell"] * cell_radius, max(gap, 0.1 * cell_radius))
         return cls(half_width=half_width, cell_radius=cell_radius,
                    h_cell=h_cell, h_far=p["far"] * half_width,
-                   half_length=p["length"] * half_width, order=p["order"])
+                   half_length=p["length"] * half_width, order=p["order"],
+                   h_wall=min(h_gap, h_cell))
 
 
 def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
@@ -84,14 +97,27 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
     a, r, L = spec.half_width, spec.cell_radius, spec.half_length
     if domain not in MULTIPLICITY:
         raise ValueError(f"Unknown domain {domain!r} (eighth or quarter)!")
-    box = occ.Box(occ.Pnt(-L, 0, 0), occ.Pnt(L, a, a))
-    box.faces.Min(occ.X).name = "inlet"
-    box.faces.Max(occ.X).name = "outlet"
-    box.faces.Max(occ.Y).name = "wall"
-    box.faces.Min(occ.Z).name = "mirror_z"
+    # three boxes along the channel: the middle one's walls, next to the
+    # cell, are meshed at the gap's element size
+    band = min(WALL_BAND * r, 0.5 * L)
+    xs = [-L, -band, band, L]
+    boxes = []
+    for x0, x1 in zip(xs[:-1], xs[1:]):
+        b = occ.Box(occ.Pnt(x0, 0, 0), occ.Pnt(x1, a, a))
+        b.faces.Max(occ.Y).name = "wall"
+        b.faces.Min(occ.Z).name = "mirror_z"
+        if domain == "quarter":
+            b.faces.Max(occ.Z).name = "wall"
+            b.faces.Min(occ.Y).name = "mirror_y"
+        if x0 == -band and spec.h_wall is not None:
+            for face in b.faces:
+                if face.name == "wall":
+                    face.maxh = spec.h_wall
+        boxes.append(b)
+    boxes[0].faces.Min(occ.X).name = "inlet"
+    boxes[-1].faces.Max(occ.X).name = "outlet"
+    box = occ.Glue(boxes)
     if domain == "quarter":
-        box.faces.Max(occ.Z).name = "wall"
-        box.faces.Min(occ.Y).name = "mirror_y"
         part = box
     else:
         half = occ.HalfSpace(occ.Pnt(0, 0, 0), occ.Vec(0, -1, 1))
