@@ -249,7 +249,9 @@ def test_simulate_cli_json(capsys):
         assert key in rec
     assert rec["converged"] is True
     assert 0.1 < rec["cell_speed"] < 0.25  # m/s
-    assert cli.main(["simulate", "--geometry", "square"]) == 1
+    # a cell that does not fit the channel: a clear error, exit code 1
+    assert cli.main(["simulate", "--geometry", "square", "--radius",
+                     "11"]) == 1
 
 
 def test_smallest_softest_corner():

@@ -8,6 +8,7 @@ import pytest
 
 ng = pytest.importorskip("ngsolve")
 
+from dclab_hyperlut import cli  # noqa: E402
 from dclab_hyperlut.solver import Fluid, Scene  # noqa: E402
 from dclab_hyperlut.solver import duct, square  # noqa: E402
 from dclab_hyperlut.solver.mesh3d import (MeshSpec3D,  # noqa: E402
@@ -132,3 +133,18 @@ def test_square_shape_and_volume(seed_square):
     err = soft.volume_rotational / soft.shape.volume - 1
     assert -0.0387 < err < -0.0006
 
+
+
+def test_simulate_square_cli_json(capsys):
+    """The command line runs the square channel: one JSON line, the
+    cell's volume kept, a small deformation"""
+    import json
+    code = cli.main(["simulate", "--geometry", "square", "--radius", "3",
+                     "--emodulus", "20", "--resolution", "coarse", "--json"])
+    out = capsys.readouterr().out.strip().splitlines()
+    assert code == 0 and len(out) == 1
+    rec = json.loads(out[0])
+    assert rec["converged"] is True
+    assert rec["scene"]["geometry"] == "square"
+    assert rec["volume"] == pytest.approx(4 / 3 * np.pi * 27, rel=2e-3)
+    assert 0 < rec["deform"] < 1e-3
