@@ -342,7 +342,11 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
             result.peak_surface_pressure = stress.peak_pressure
             result.peak_surface_shear = stress.peak_shear
         else:
+            from .square import surface_stresses as square_stresses
             result.volume_rotational = model.last_shape.volume_rotational
+            stress = square_stresses(model)
+            result.peak_surface_pressure = stress.peak_pressure
+            result.peak_surface_shear = stress.peak_shear
         result.seconds = time.perf_counter() - t0
         t0 = time.perf_counter()
         yield result

@@ -148,3 +148,20 @@ def test_simulate_square_cli_json(capsys):
     assert rec["scene"]["geometry"] == "square"
     assert rec["volume"] == pytest.approx(4 / 3 * np.pi * 27, rel=2e-3)
     assert 0 < rec["deform"] < 1e-3
+    assert rec["peak_surface_pressure"] > 0 and rec["peak_surface_shear"] > 0
+
+
+def test_square_surface_stresses():
+    """Force balance of the fluid's traction on the force-free stiff
+    cell (medium: 0.8 % of the pressure force's scale; coarse 6 %), and
+    the current surface area"""
+    from dclab_hyperlut.solver.square import SquareFSI, surface_stresses
+    model = SquareFSI(Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
+                            emodulus=1e4, resolution="medium"))
+    assert model.newton().converged
+    st = surface_stresses(model, n_theta=80, n_phi=16)
+    assert np.sum(st.weights) == pytest.approx(4 * np.pi * 16, rel=1e-3)
+    theta = np.repeat((np.arange(80) + 0.5) * np.pi / 80, 16)
+    scale = np.sum(np.abs(st.pressure * np.cos(theta)) * st.weights)
+    assert abs(st.axial_force()) < 0.02 * scale
+    assert st.peak_pressure > 0 and st.peak_shear > 0
