@@ -31,6 +31,7 @@ from .mesh3d import (MIRROR_NORMALS, MULTIPLICITY, Domain, MeshSpec3D,
                      square_mesh)
 from .scene import Scene
 from .steady import SteadyFSI, flow_units, sparse_inverse
+from .surface_stress import StressPeaks
 
 logger = logging.getLogger(__name__)
 
@@ -464,7 +465,7 @@ STRESS_OFFSETS = (1e-3, 3e-3, 1e-2)
 
 
 @dataclass
-class SquareSurfaceStresses:
+class SquareSurfaceStresses(StressPeaks):
     """Fluid stresses on the surface of the cell in the square channel"""
     #: surface pressure -n.sigma.n and shear stress magnitude [Pa] at the
     #: points of one eighth of the reference sphere
@@ -474,17 +475,6 @@ class SquareSurfaceStresses:
     weights: np.ndarray
     #: axial traction (sigma n)_x per point [Pa]
     traction_x: np.ndarray
-
-    @property
-    def peak_pressure(self) -> float:
-        """Largest surface pressure minus its mean over the surface [Pa]"""
-        mean = np.sum(self.pressure * self.weights) / np.sum(self.weights)
-        return float(np.max(self.pressure) - mean)
-
-    @property
-    def peak_shear(self) -> float:
-        """Largest magnitude of the shear stress [Pa]"""
-        return float(np.max(self.shear))
 
     def axial_force(self) -> float:
         """Net axial force of the fluid on the whole cell [pN]"""

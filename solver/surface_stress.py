@@ -21,8 +21,27 @@ STRESS_POINTS = 401
 FLUID_OFFSETS = (1e-6, 1e-4, 1e-3)
 
 
+class StressPeaks:
+    """The observables of surface stresses with `pressure`, `shear` and
+    area `weights` per point"""
+    pressure: np.ndarray
+    shear: np.ndarray
+    weights: np.ndarray
+
+    @property
+    def peak_pressure(self) -> float:
+        """Largest surface pressure minus its mean over the surface [Pa]"""
+        mean = np.sum(self.pressure * self.weights) / np.sum(self.weights)
+        return float(np.max(self.pressure) - mean)
+
+    @property
+    def peak_shear(self) -> float:
+        """Largest magnitude of the shear stress [Pa]"""
+        return float(np.max(np.abs(self.shear)))
+
+
 @dataclass
-class SurfaceStresses:
+class SurfaceStresses(StressPeaks):
     """Fluid stresses on the cell's surface [Pa]"""
     #: points (z, r) on the current contour, rear to front [µm]
     points: np.ndarray
@@ -35,17 +54,6 @@ class SurfaceStresses:
     #: unit tangents (rear to front) and outward normals (z, r)
     tangents: np.ndarray
     normals: np.ndarray
-
-    @property
-    def peak_pressure(self) -> float:
-        """Largest surface pressure minus its mean over the surface [Pa]"""
-        mean = np.sum(self.pressure * self.weights) / np.sum(self.weights)
-        return float(np.max(self.pressure) - mean)
-
-    @property
-    def peak_shear(self) -> float:
-        """Largest magnitude of the shear stress [Pa]"""
-        return float(np.max(np.abs(self.shear)))
 
     def axial_force(self) -> float:
         """Net axial force of the fluid on the cell [pN] (zero for the
