@@ -223,6 +223,8 @@ class AxisymmetricFSI(SteadyFSI):
         a += solid * ng.dx(definedon=mesh.Materials("cell"),
                            bonus_intorder=2)
         a += W * d[0] * R * ng.dx(definedon=mesh.Materials("cell"))
+        a += self.pseudo_time_term(d, e, R) * ng.dx(
+            definedon=mesh.Materials("cell"))
         # traction -p_out n on the outlet (n = e_z, no mesh motion there)
         a += self._p_out * v[0] * R * ng.ds(definedon=mesh.Boundaries(
             "outlet"))

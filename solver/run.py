@@ -41,6 +41,14 @@ NEWTON_MAXIT = 15
 #: 1e-3 of the initial one fails the step (it is retried shorter)
 NEWTON_PATIENCE = 6
 
+#: A continuation step whose Newton iteration failed is tried once more
+#: from the last state, without the predictor, by pseudo-transient
+#: continuation with this initial shift (``SteadyFSI.newton``; 0: not)
+PSEUDO_TIME = 1.0
+
+#: Iterations of that retry
+PSEUDO_TIME_MAXIT = 30
+
 #: Remesh in the current configuration when the smallest Jacobian of
 #: the fluid mesh motion drops below this (see :mod:`.remesh`)
 REMESH_JACOBIAN = 0.6
@@ -171,7 +179,8 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()
-    stats = {"remeshings": 0, "remesh_failures": 0, "steps": 0}
+    stats = {"remeshings": 0, "remesh_failures": 0, "steps": 0,
+             "pseudo_time_retries": 0}
 
     def blank(emod: float) -> RunResult:
         res = RunResult(scene=scene.with_(emodulus=emod).as_dict(),
@@ -199,9 +208,10 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
         from .square import SquareFSI
         model = SquareFSI(scene.with_(emodulus=targets[0]))
 
-    def solve(maxit=NEWTON_MAXIT, patience=None):
+    def solve(maxit=NEWTON_MAXIT, patience=None, pseudo_time=0.0):
         try:
-            return model.newton(maxit=maxit, patience=patience)
+            return model.newton(maxit=maxit, patience=patience,
+                                pseudo_time=pseudo_time)
         except Exception as exc:  # singular factorisation, NaN
             return NewtonReport(False, 0, float("nan"),
                                 f"linear solve failed: {exc}")
@@ -229,14 +239,11 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
 
     # 1. nearly rigid cell, Newtonian (Stokes: linear), then the fluid
     e_start = max(RIGID_EMODULUS, targets[0])
-    model.set_emodulus(e_start)
-    model._power.Set(0.0)
-    model.set_inflow()
-    rep = solve()
-    if rep.converged and scene.fluid.model == "power-law":
-        model._power.Set(1.0)
-        model.set_inflow()
-        rep = solve(maxit=40)  # from the Newtonian flow: many steps
+    try:
+        rep = model.stiff_start(e_start)
+    except Exception as exc:  # singular factorisation, NaN
+        rep = NewtonReport(False, 0, float("nan"),
+                           f"linear solve failed: {exc}")
     if not rep.converged:
         yield from failed(targets[0], f"rigid start: {rep.reason}", rep,
                           float("nan"))
@@ -280,6 +287,12 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                     vec.FV().NumPy()[:] = x2
             model.set_emodulus(e_next)
             rep = solve(patience=NEWTON_PATIENCE)
+            if not rep.converged and PSEUDO_TIME:
+                logger.debug("E %.5g -> %.5g: %s; pseudo-transient retry",
+                             e_now, e_next, rep.reason)
+                vec.FV().NumPy()[:] = history[-1][1]
+                rep = solve(maxit=PSEUDO_TIME_MAXIT, pseudo_time=PSEUDO_TIME)
+                stats["pseudo_time_retries"] += 1
             stats["steps"] += 1
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("E %.5g -> %.5g: %s in %d Newton steps (%s), "

@@ -352,6 +352,8 @@ class SquareFSI(SteadyFSI):
         a += _compiled(solid) * ng.dx(
             definedon=mesh.Materials("cell"), bonus_intorder=BONUS_INTORDER)
         a += W * d[0] * ng.dx(definedon=mesh.Materials("cell"))
+        a += self.pseudo_time_term(d, e) * ng.dx(
+            definedon=mesh.Materials("cell"))
         a += self._p_out * v[0] * ng.ds(definedon=mesh.Boundaries("outlet"))
         pen_u = mirror_penalty(u, v, mesh, self.units["K"])
         if pen_u is not None:

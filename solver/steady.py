@@ -83,6 +83,26 @@ class SteadyFSI:
     #: Sparse direct solvers, the first available one is used
     inverses: tuple[str, ...] = ("umfpack",)
 
+    def pseudo_time_term(self, d, e, weight=1.0):
+        """The pseudo-time shift ``tau mu / r^2 (d, e)`` on the cell
+
+        Its parameter :attr:`_pseudo_time` (tau) is zero except while
+        :meth:`newton` assembles a Jacobian with ``pseudo_time``: the
+        linear solves are then those of an implicit Euler step of a
+        damped solid (pseudo-transient continuation), while the residual,
+        and so the steady state, is unchanged.
+
+        Parameters
+        ----------
+        d, e
+            Displacement trial and test function
+        weight
+            Integration weight (the radius R in the meridian plane)
+        """
+        self._pseudo_time = self.ng.Parameter(0.0)
+        return (self._pseudo_time * self._mu / self.scene.radius**2
+                * self.ng.InnerProduct(d, e) * weight)
+
     def viscosity(self, gamma2):
         """Effective viscosity [Pa ms] for squared shear rate [1/ms^2]"""
         u = self.units
@@ -93,14 +113,28 @@ class SteadyFSI:
     # --- solve ----------------------------------------------------------
     def newton(self, tol: float = 1e-9, maxit: int = 25,
                rtol: float = 1e-11, freedofs=None,
-               shift=None, patience: int | None = None) -> NewtonReport:
-        """Newton's method with UMFPACK; converged when the update is
-        below `tol` relative to the solution, or the residual (free
-        degrees of freedom) dropped below `rtol` times its initial value;
-        `shift` (a vector) is subtracted from the residual (homotopy);
-        with `patience`, Newton gives up when the residual is still above
-        1e-3 of its initial value after that many steps (a step from
-        within the basin of the solution converges quadratically)
+               shift=None, patience: int | None = None,
+               pseudo_time: float = 0.0) -> NewtonReport:
+        """Newton's method; converged when the update is below `tol`
+        relative to the solution, or the residual (free degrees of
+        freedom) dropped below `rtol` times its initial value
+
+        Parameters
+        ----------
+        shift
+            A vector subtracted from the residual (homotopy)
+        patience
+            Give up when the residual is still above 1e-3 of its initial
+            value after that many steps (a step from within the basin of
+            the solution converges quadratically)
+        pseudo_time
+            Initial shift tau of pseudo-transient continuation (Kelley
+            and Keyes 1998): the Jacobian gets ``tau mu / r^2`` times the
+            cell's mass matrix (:meth:`pseudo_time_term`), and tau falls
+            with the residual (switched evolution relaxation: tau times
+            the ratio of the new residual to the old), so that the
+            iteration turns into Newton's method near the solution; 0:
+            Newton's method throughout
         """
         ng = self.ng
         vec = self.gf.vec
@@ -117,8 +151,12 @@ class SteadyFSI:
             res.data = proj * res  # Dirichlet rows are not equations
             return ng.Norm(res)
 
+        tau, r_prev = float(pseudo_time), None
         for it in range(1, maxit + 1):
             rnorm = residual()
+            if tau and r_prev is not None:
+                tau *= rnorm / r_prev
+            r_prev = rnorm
             if r0 is None:
                 r0 = max(rnorm, 1e-300)
             elif rnorm < rtol * r0:
@@ -127,7 +165,11 @@ class SteadyFSI:
                 return NewtonReport(False, it - 1, rnorm / r0,
                                     f"Newton too slow (residual "
                                     f"{rnorm / r0:.1e} after {it - 1} steps)")
-            self.a.AssembleLinearization(vec)
+            self._pseudo_time.Set(tau)
+            try:
+                self.a.AssembleLinearization(vec)
+            finally:
+                self._pseudo_time.Set(0.0)
             self._solve_linearization(free, res, du)
             vec.data -= du
             # backtracking: halve the step while the residual explodes or
@@ -145,8 +187,8 @@ class SteadyFSI:
             step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("  Newton %d: residual %.3e, step %.3e, "
-                             "damping %g, min J %.3f", it, rnorm / r0, step,
-                             lam, self.min_jacobian())
+                             "damping %g, pseudo time %.2e, min J %.3f", it,
+                             rnorm / r0, step, lam, tau, self.min_jacobian())
             if not math.isfinite(step):
                 return NewtonReport(False, it, float("nan"), "NaN in Newton")
             if it > 3 and rnorm > 1e3 * r0:
@@ -184,6 +226,33 @@ class SteadyFSI:
         for i in range(start, self.X.ndof):
             free[i] = False
         return free
+
+    def stiff_start(self, emodulus: float = 1000.0) -> NewtonReport:
+        """Solve the nearly rigid cell, the start of every continuation
+
+        First with a Newtonian fluid at the power law's consistency
+        (Stokes flow past a nearly rigid cell: one Newton step), then,
+        from that flow, with the scene's power law.
+
+        Parameters
+        ----------
+        emodulus
+            Young's modulus [kPa] of the nearly rigid cell
+
+        Returns
+        -------
+        report
+            Newton's report of the last solve; the model holds its state
+        """
+        self.set_emodulus(emodulus)
+        self._power.Set(0.0)
+        self.set_inflow()
+        rep = self.newton()
+        if rep.converged and self.scene.fluid.model == "power-law":
+            self._power.Set(1.0)
+            self.set_inflow()
+            rep = self.newton(maxit=40)  # from the Newtonian flow
+        return rep
 
     def set_emodulus(self, emodulus: float) -> None:
         """Young's modulus [kPa] of the next solve"""

@@ -84,16 +84,32 @@ def test_dimensional_analysis_scaling():
 def continued_model(scene, emoduli):
     """AxisymmetricFSI solved along `emoduli` from a rigid start"""
     model = AxisymmetricFSI(scene.with_(emodulus=1000.0))
-    model._power.Set(0.0)
-    model.set_inflow()
-    assert model.newton().converged
-    model._power.Set(1.0)
-    model.set_inflow()
-    assert model.newton(maxit=40).converged
+    assert model.stiff_start().converged
     for emod in emoduli:
         model.set_emodulus(emod)
         assert model.newton(maxit=15).converged
     return model
+
+
+def test_pseudo_transient_newton_keeps_the_steady_state():
+    """The pseudo-time shift changes the path, not the solution: the same
+    state as Newton's from the same start (r = 6 um, 5 -> 2.5 kPa)"""
+    model = continued_model(Scene(radius=6.0, resolution="coarse"),
+                            [200, 20, 5])
+    start = model.gf.vec.FV().NumPy().copy()
+    d_start = solver_run.measure(model).deform
+    model.set_emodulus(2.5)
+    plain = model.newton(maxit=15)
+    d_plain = solver_run.measure(model).deform
+    model.gf.vec.FV().NumPy()[:] = start
+    damped = model.newton(maxit=40, pseudo_time=10.0)
+    d_damped = solver_run.measure(model).deform
+    assert plain.converged and damped.converged
+    assert damped.iterations > plain.iterations  # measured: 5 and 4
+    assert d_damped == pytest.approx(d_plain, rel=1e-8)
+    assert d_plain > 2 * d_start  # a step that deforms the cell
+    # the shift is off after the solve: the residual is the steady one
+    assert model._pseudo_time.Get() == 0.0
 
 
 def test_one_remeshing_keeps_the_solution():

@@ -92,12 +92,7 @@ def seed_square():
     from dclab_hyperlut.solver.square import SquareFSI, measure
     model = SquareFSI(Scene(geometry="square", emodulus=1000.0,
                             resolution="coarse"))
-    model._power.Set(0.0)
-    model.set_inflow()
-    assert model.newton().converged
-    model._power.Set(1.0)
-    model.set_inflow()
-    assert model.newton(maxit=40).converged
+    assert model.stiff_start().converged
     stiff = (model.speed(), measure(model))
     model.set_emodulus(5.0)
     assert model.newton(maxit=30).converged
