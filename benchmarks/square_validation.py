@@ -13,10 +13,16 @@ Usage::
     OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py rigid
     OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py seed \\
         --resolution coarse medium --emoduli 5 3 2
+    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py refine \
+        --resolution coarse --scales 1 0.8 0.64 --sizes cell far
+
+``refine``: the seed cell on one preset's mesh with element sizes
+scaled (one size at a time, or together), for the observed order.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import dclab_hyperlut as dh
@@ -42,30 +48,29 @@ def rigid(resolutions: list[str], radii: list[float]) -> None:
                       f"{out.seconds:.1f} |", flush=True)
 
 
-def seed(resolutions: list[str], emoduli: list[float]) -> None:
+def seed(runs: list[tuple[str, "square.MeshSpec3D | None"]],
+         emoduli: list[float], resolution: str = "coarse") -> None:
+    """One continuation per mesh of `runs` (label, sizes; None: the
+    preset `label`), a table row per modulus"""
     table = dh.load_table("HE-3D-FEM-22")
-    print("| preset | dofs | E [kPa] | D | area [um^2] | volume [um^3] | "
+    print("| mesh | dofs | E [kPa] | D | area [um^2] | volume [um^3] | "
           "rotational volume error | E_ref HE-3D-FEM-22 | E / E_ref | "
           "Newton steps | s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for res in resolutions:
+    for label, spec in runs:
         t0 = time.perf_counter()
-        model = square.SquareFSI(Scene(geometry="square", emodulus=1000.0,
-                                       resolution=res))
-        model._power.Set(0.0)
-        model.set_inflow()
-        model.newton()
-        model._power.Set(1.0)
-        model.set_inflow()
-        rep = model.newton(maxit=40)
-        print(f"<!-- {res}: model and stiff start {time.perf_counter() - t0:.0f} s, "
-              f"{rep} -->", flush=True)
+        scene = Scene(geometry="square", emodulus=1000.0,
+                      resolution=label if spec is None else resolution)
+        model = square.SquareFSI(scene, spec)
+        rep = model.stiff_start()
+        print(f"<!-- {label}: model and stiff start "
+              f"{time.perf_counter() - t0:.0f} s, {rep} -->", flush=True)
         for e in emoduli:
             t0 = time.perf_counter()
             model.set_emodulus(e)
             rep = model.newton(maxit=30)
             if not rep.converged:
-                print(f"| {res} | {model.X.ndof} | {e} | not converged: "
+                print(f"| {label} | {model.X.ndof} | {e} | not converged: "
                       f"{rep.reason}, smallest mesh Jacobian "
                       f"{model.min_jacobian():.2f} | | | | | | | |")
                 break
@@ -75,25 +80,50 @@ def seed(resolutions: list[str], emoduli: list[float]) -> None:
                 medium=table.reference_viscosity, channel_width=20,
                 flow_rate=0.04, px_um=0, temperature=None, visc_model=None,
                 lut_data=table))
-            print(f"| {res} | {model.X.ndof} | {e} | {sh.shape.deform:.5f} | "
+            print(f"| {label} | {model.X.ndof} | {e} | "
+                  f"{sh.shape.deform:.5f} | "
                   f"{sh.shape.area_um:.2f} | {sh.shape.volume:.2f} | "
                   f"{sh.volume_rotational / sh.shape.volume - 1:+.2%} | "
                   f"{ref:.4f} | {e / ref:.4f} | {rep.iterations} | "
                   f"{time.perf_counter() - t0:.0f} |", flush=True)
 
 
+def refined(resolution: str, scales: list[float], sizes: list[str]
+            ) -> list[tuple[str, "square.MeshSpec3D"]]:
+    """The preset's mesh with the element `sizes` ("cell": on and in the
+    cell, with the wall band; "far") multiplied by each of `scales`"""
+    base = square.MeshSpec3D.from_preset(10.0, 7.82, resolution)
+    runs = []
+    for f in scales:
+        change = {}
+        if "cell" in sizes:
+            change.update(h_cell=base.h_cell * f, h_wall=base.h_wall * f)
+        if "far" in sizes:
+            change["h_far"] = base.h_far * f
+        runs.append((f"{resolution}, {'+'.join(sizes)} x {f:g}",
+                     dataclasses.replace(base, **change)))
+    return runs
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["rigid", "seed"])
+    ap.add_argument("what", choices=["rigid", "seed", "refine"])
     ap.add_argument("--resolution", nargs="+",
                     default=["coarse", "medium", "fine"])
     ap.add_argument("--radii", nargs="+", type=float, default=[2.0, 4.0, 6.0])
     ap.add_argument("--emoduli", nargs="+", type=float, default=[5.0, 3.0, 2.0])
+    ap.add_argument("--scales", nargs="+", type=float, default=[1, 0.8, 0.64],
+                    help="refine: factors of the element sizes")
+    ap.add_argument("--sizes", nargs="+", choices=["cell", "far"],
+                    default=["cell", "far"], help="refine: sizes scaled")
     args = ap.parse_args()
     if args.what == "rigid":
         rigid(args.resolution, args.radii)
+    elif args.what == "seed":
+        seed([(res, None) for res in args.resolution], args.emoduli)
     else:
-        seed(args.resolution, args.emoduli)
+        seed(refined(args.resolution[0], args.scales, args.sizes),
+             args.emoduli, args.resolution[0])
 
 
 if __name__ == "__main__":
