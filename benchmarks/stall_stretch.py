@@ -33,12 +33,7 @@ def principal_stretches(model) -> dict:
     d = model.gf.components[2]
     F = ng.Id(2) + ng.Grad(d)
     Ftt = 1 + d[1] / R
-    if model.reference_map is not None:
-        Xm = model.reference_map
-        F0 = ng.Inv(ng.Grad(Xm))
-        F0tt = R / Xm[1]
-    else:
-        F0, F0tt = ng.Id(2), ng.CF(1)
+    F0, F0tt = model.reference_gradient()
     Ft = F * F0
     C = Ft.trans * Ft
     half = 0.5 * (C[0, 0] + C[1, 1])

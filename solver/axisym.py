@@ -146,6 +146,23 @@ class AxisymmetricFSI(SteadyFSI):
         gamma2 = 2 * (ng.InnerProduct(Du, Du) + Dtt * Dtt)
         return gu, Du, Dtt, self.viscosity(gamma2)
 
+    def reference_gradient(self):
+        """The stress-free sphere relative to this mesh
+
+        Returns
+        -------
+        F0, F0tt
+            ``(dX/dx)^-1`` in the meridian plane and the hoop ratio
+            ``R / X_r`` (identity and 1 when the mesh is the stress-free
+            state): the cell's deformation gradient from the sphere is
+            ``(I + grad d) F0`` and ``(1 + d_r / R) F0tt``
+        """
+        ng = self.ng
+        if self.reference_map is None:
+            return ng.Id(2), ng.CF(1)
+        Xm = self.reference_map
+        return ng.Inv(ng.Grad(Xm)), ng.y / Xm[1]
+
     def _build_forms(self):
         ng = self.ng
         mesh = self.mesh
@@ -168,13 +185,7 @@ class AxisymmetricFSI(SteadyFSI):
             rel = uu - U * ng.CF((1, 0))  # velocity relative to the cell
             fluid += self.units["rho"] * ng.InnerProduct(gu * rel, w) * J * R
         mu = self._mu
-        # the stress-free sphere X relative to this mesh: F0 = dX^-1/dx
-        if self.reference_map is not None:
-            Xm = self.reference_map
-            F0 = ng.Inv(ng.Grad(Xm))
-            F0tt = R / Xm[1]
-        else:
-            F0, F0tt = ng.Id(2), ng.CF(1)
+        F0, F0tt = self.reference_gradient()
         J0 = ng.Det(F0) * F0tt
         Ft = F * F0  # deformation gradient from the stress-free sphere
         Fttt = Ftt * F0tt
