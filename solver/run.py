@@ -46,8 +46,11 @@ NEWTON_PATIENCE = 6
 #: continuation with this initial shift (``SteadyFSI.newton``; 0: not)
 PSEUDO_TIME = 1.0
 
-#: Iterations of that retry
+#: Iterations of that retry, and after how many it gives up while the
+#: residual is still above 1e-3 of the initial one (a stall would
+#: otherwise cost the full retry at every halving of the step)
 PSEUDO_TIME_MAXIT = 30
+PSEUDO_TIME_PATIENCE = 12
 
 #: Remesh in the current configuration when the smallest Jacobian of
 #: the fluid mesh motion drops below this (see :mod:`.remesh`)
@@ -291,7 +294,9 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                 logger.debug("E %.5g -> %.5g: %s; pseudo-transient retry",
                              e_now, e_next, rep.reason)
                 vec.FV().NumPy()[:] = history[-1][1]
-                rep = solve(maxit=PSEUDO_TIME_MAXIT, pseudo_time=PSEUDO_TIME)
+                rep = solve(maxit=PSEUDO_TIME_MAXIT,
+                            patience=PSEUDO_TIME_PATIENCE,
+                            pseudo_time=PSEUDO_TIME)
                 stats["pseudo_time_retries"] += 1
             stats["steps"] += 1
             if logger.isEnabledFor(logging.DEBUG):
