@@ -252,8 +252,9 @@ class SquareFSI(SteadyFSI):
     Venant-Kirchhoff) cell with a continuous P1 pressure, the cell speed
     U fixed by zero mean axial displacement of the cell. The diagonal
     mirror holds ``u . n = d . n = 0`` by penalties
-    (:data:`MIRROR_PENALTY`). No remeshing (yet): the fluid mesh tangles
-    at large deformation.
+    (:data:`MIRROR_PENALTY`). Without remeshing the fluid mesh tangles at
+    large deformation; :mod:`.fluid_remesh3d` remeshes the fluid (the
+    model then carries a reference map to the stress-free sphere).
 
     Parameters
     ----------
@@ -263,12 +264,21 @@ class SquareFSI(SteadyFSI):
         Mesh sizes (default: the scene's resolution preset)
     domain
         "eighth" (default) or "quarter"
+    reference_map
+        None (the mesh is the stress-free state) or a function of the
+        mesh that returns the stress-free position of each point of the
+        cell (a VectorH1 GridFunction, nodal P2 on the cell; see
+        :mod:`.fluid_remesh3d`): the solid's deformation gradient from
+        the stress-free state is then ``F F0``, ``F0 = (grad X)^-1``
+    mesh
+        The mesh (default: :func:`.mesh3d.square_mesh` of `spec`), e.g.
+        a remeshed current configuration (:mod:`.fluid_remesh3d`)
     """
 
     inverses = INVERSES
 
     def __init__(self, scene: Scene, spec: MeshSpec3D | None = None,
-                 domain: Domain = "eighth"):
+                 domain: Domain = "eighth", reference_map=None, mesh=None):
         import ngsolve as ng
         if scene.geometry != "square":
             raise ValueError("SquareFSI needs geometry 'square'")
@@ -279,7 +289,14 @@ class SquareFSI(SteadyFSI):
         self.units = flow_units(scene)
         self.spec = spec or MeshSpec3D.from_preset(
             scene.channel_width / 2, scene.radius, scene.resolution)
-        self.mesh = mesh = square_mesh(self.spec, domain, cell=True)
+        self.mesh = (square_mesh(self.spec, domain, cell=True)
+                     if mesh is None else mesh)
+        mesh = self.mesh
+        #: position of each point of the cell in the stress-free sphere
+        #: (nodal P2 on the cell; None: the mesh is the stress-free state)
+        self.reference_map = None
+        if reference_map is not None:
+            self.reference_map = reference_map(mesh)
         names = set(mesh.GetBoundaries())
         order = self.spec.order
         V = ng.VectorH1(
@@ -331,15 +348,29 @@ class SquareFSI(SteadyFSI):
             fluid += self.units["rho"] * ng.InnerProduct(gu * rel,
                                                          v + e) * J
         mu = self._mu
-        if sc.material == "neo-hookean":
-            P = mu * (F - Finv.trans) + ps * J * Finv.trans
+        # the stress-free sphere X relative to this mesh: F0 = dX^-1/dx,
+        # the deformation gradient from the stress-free state Ft = F F0
+        if self.reference_map is not None:
+            F0 = ng.Inv(ng.Grad(self.reference_map))
+            Ft = F * F0
         else:
-            E2 = 0.5 * (F.trans * F - I3)
-            P = 2 * mu * F * E2 + ps * J * Finv.trans
-        vol = J - 1
+            Ft = F
+        Jt = ng.Det(Ft)
+        Ftinv = ng.Inv(Ft)
+        if sc.material == "neo-hookean":
+            P = mu * (Ft - Ftinv.trans) + ps * Jt * Ftinv.trans
+        else:
+            E2 = 0.5 * (Ft.trans * Ft - I3)
+            P = 2 * mu * Ft * E2 + ps * Jt * Ftinv.trans
+        vol = Jt - 1
         if sc.bulk_modulus:
             vol = vol - ps / (sc.bulk_modulus * 1e3)
-        solid = ng.InnerProduct(P, ng.Grad(e)) + qs * vol
+        if self.reference_map is not None:
+            # pulled back from the stress-free sphere: dX = dx / det F0
+            solid = (ng.InnerProduct(P * F0.trans, ng.Grad(e))
+                     + qs * vol) / ng.Det(F0)
+        else:
+            solid = ng.InnerProduct(P, ng.Grad(e)) + qs * vol
         h = ng.specialcf.mesh_size
         weight = EXTENSION_WEIGHT * mu * (self.spec.h_cell / h)**2
         energy = 0.5 * weight * (ng.InnerProduct(F, F) / J**(2 / 3) - 3
@@ -427,6 +458,10 @@ def deformed_section(model: SquareFSI, direction: tuple[float, float],
     contour
         (x, rho) of the deformed points, rho along `direction` [µm]
     """
+    if getattr(model, "reference_map", None) is not None:
+        # a remeshed model: its mesh is no longer the sphere
+        from .fluid_remesh3d import interface_section
+        return interface_section(model, direction)
     r = model.scene.radius * (1 - 1e-9)
     theta = np.linspace(np.pi, 0, points)
     cy, cz = direction
