@@ -91,7 +91,8 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D | None"]],
 def refined(resolution: str, scales: list[float], sizes: list[str]
             ) -> list[tuple[str, "square.MeshSpec3D"]]:
     """The preset's mesh with the element `sizes` ("cell": on and in the
-    cell, with the wall band; "far") multiplied by each of `scales`"""
+    cell, with the wall band; "far"; "gap": the wall band alone)
+    multiplied by each of `scales`"""
     base = square.MeshSpec3D.from_preset(10.0, 7.82, resolution)
     runs = []
     for f in scales:
@@ -100,6 +101,8 @@ def refined(resolution: str, scales: list[float], sizes: list[str]
             change.update(h_cell=base.h_cell * f, h_wall=base.h_wall * f)
         if "far" in sizes:
             change["h_far"] = base.h_far * f
+        if "gap" in sizes:  # the wall band alone
+            change["h_wall"] = base.h_wall * f
         runs.append((f"{resolution}, {'+'.join(sizes)} x {f:g}",
                      dataclasses.replace(base, **change)))
     return runs
@@ -114,7 +117,7 @@ def main() -> None:
     ap.add_argument("--emoduli", nargs="+", type=float, default=[5.0, 3.0, 2.0])
     ap.add_argument("--scales", nargs="+", type=float, default=[1, 0.8, 0.64],
                     help="refine: factors of the element sizes")
-    ap.add_argument("--sizes", nargs="+", choices=["cell", "far"],
+    ap.add_argument("--sizes", nargs="+", choices=["cell", "far", "gap"],
                     default=["cell", "far"], help="refine: sizes scaled")
     args = ap.parse_args()
     if args.what == "rigid":
