@@ -55,6 +55,18 @@ _LOCAL_EDGES = ((0, 1), (0, 2), (1, 2))
 SEGMENT_MAXH_FACTOR = 1.5
 
 
+def cell_elements(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Numbers of the cell's volume elements and their vertex numbers
+    (one row per element), in the mesh's order"""
+    import ngsolve as ng
+    els, verts = [], []
+    for el in mesh.Elements(ng.VOL):
+        if el.mat == "cell":
+            els.append(el.nr)
+            verts.append([v.nr for v in el.vertices])
+    return np.array(els, dtype=int), np.array(verts, dtype=int)
+
+
 class CellTopology:
     """The cell's elements and boundary in a mesh
 
@@ -73,13 +85,7 @@ class CellTopology:
 
     def __init__(self, mesh):
         import ngsolve as ng
-        els, tris = [], []
-        for el in mesh.Elements(ng.VOL):
-            if el.mat == "cell":
-                els.append(el.nr)
-                tris.append([v.nr for v in el.vertices])
-        self.element_nrs = np.array(els, dtype=int)
-        self.triangles = np.array(tris, dtype=int)
+        self.element_nrs, self.triangles = cell_elements(mesh)
         self.vertices = np.unique(self.triangles)
         cell_set = set(self.vertices.tolist())
         links: dict[int, list[int]] = {}

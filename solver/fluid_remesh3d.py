@@ -65,6 +65,8 @@ import time
 
 import numpy as np
 
+from .fluid_remesh import cell_elements
+
 logger = logging.getLogger(__name__)
 
 #: Reference coordinates of the vertices of NGSolve's tetrahedron and
@@ -130,13 +132,7 @@ class CellTopology3D:
 
     def __init__(self, mesh):
         import ngsolve as ng
-        els, tets = [], []
-        for el in mesh.Elements(ng.VOL):
-            if el.mat == "cell":
-                els.append(el.nr)
-                tets.append([v.nr for v in el.vertices])
-        self.element_nrs = np.array(els, dtype=int)
-        self.tets = np.array(tets, dtype=int)
+        self.element_nrs, self.tets = cell_elements(mesh)
         self.vertices = np.unique(self.tets)
         #: sorted vertex triple of each cell face -> opposite vertex
         self.opposite = {}
