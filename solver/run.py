@@ -182,8 +182,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()
-    stats = {"remeshings": 0, "remesh_failures": 0, "steps": 0,
-             "pseudo_time_retries": 0}
+    stats = {"remeshings": 0, "remesh_failures": 0, "steps": 0}
 
     def blank(emod: float) -> RunResult:
         res = RunResult(scene=scene.with_(emodulus=emod).as_dict(),
@@ -297,7 +296,6 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                 rep = solve(maxit=PSEUDO_TIME_MAXIT,
                             patience=PSEUDO_TIME_PATIENCE,
                             pseudo_time=PSEUDO_TIME)
-                stats["pseudo_time_retries"] += 1
             stats["steps"] += 1
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("E %.5g -> %.5g: %s in %d Newton steps (%s), "
