@@ -101,7 +101,8 @@ class LookupTable:
     identifier
         Unique name of the table
     records
-        Scattered simulation records, one row per simulation, with at
+        Scattered records, one row per simulation (or interpolated
+        between simulations, see the provenance), with at
         least the columns ``area_um`` [µm²] (or ``volume`` [µm³]),
         ``deform`` [-] and ``emodulus`` [kPa]
     geometry

@@ -36,6 +36,7 @@ from .._version import __version__
 from ..table import Fluid as TableFluid, LookupTable
 from ..viscosity import PowerLaw
 from .cleaning import CleaningReport, clean_runs
+from .densify import FACTOR as DENSIFY_FACTOR, densify as densify_records
 from .scene import Fluid, Scene
 from .store import family_key, read_runs, scene_from_dict
 
@@ -155,6 +156,7 @@ def build_table(store_path: str | os.PathLike,
                 output: str | os.PathLike | None = None,
                 scene: Scene | None = None,
                 min_runs: int = MIN_VALID_RUNS,
+                densify: int = DENSIFY_FACTOR,
                 **cleaning) -> BuiltTable:
     """Build a look-up table from the converged runs of a store
 
@@ -172,6 +174,10 @@ def build_table(store_path: str | os.PathLike,
         the store holds several
     min_runs
         Fewest valid runs to build from
+    densify
+        Records on a grid this many times finer than the sampling, in
+        r² and E^-1/2, between the valid runs (:mod:`.densify`); 1
+        writes the runs alone
     **cleaning
         Passed to :func:`.cleaning.clean_runs` (model, degree,
         threshold, atol, deform_min, seed)
@@ -204,9 +210,9 @@ def build_table(store_path: str | os.PathLike,
             f"Only {len(cleaned)} valid runs in '{store_path}' ({len(runs)} "
             f"stored, {len(converged)} converged, {len(report.removed)} "
             f"removed by the cleaning); a table needs at least {min_runs}.")
-    records = (cleaned.sort_values(["emodulus", "radius"])
-               .loc[:, list(RECORD_COLUMNS)].reset_index(drop=True)
-               .astype(float))
+    records = densify_records(
+        cleaned.loc[:, list(RECORD_COLUMNS)].astype(float), densify)
+    records = records.loc[:, list(RECORD_COLUMNS)]
     versions = [json.loads(v) or {} for v in cleaned["versions"]]
     fluid = TableFluid(scene.fluid.model, viscosity=scene.fluid.viscosity,
                        m=scene.fluid.m, n=scene.fluid.n)
@@ -227,6 +233,11 @@ def build_table(store_path: str | os.PathLike,
         "runs_converged": counts["converged"],
         "runs_valid": counts["valid"],
         "cleaning": report.summary(),
+        "densify": (f"{len(records) - counts['valid']} records interpolated "
+                    f"between the {counts['valid']} valid runs, {densify} "
+                    "times finer than the sampling in r^2 and E^-1/2 "
+                    "(PCHIP, dclab_hyperlut.solver.densify)"
+                    if densify > 1 else "none: the runs alone"),
         "scene": base,
         "date": datetime.datetime.now(datetime.timezone.utc)
                 .strftime("%Y-%m-%d %H:%M:%S UTC"),

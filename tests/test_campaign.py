@@ -512,7 +512,8 @@ def test_build_table_round_trip(tmp_path):
     run_fake(store, FakeRunner(stall_below={r_stall: 1.0},
                                outliers=(outlier,)), RADII, emoduli,
              scene=Scene(resolution="coarse"))  # power law
-    built = build_table(store, output=tmp_path / "lut.h5", min_runs=10)
+    built = build_table(store, output=tmp_path / "lut.h5", min_runs=10,
+                        densify=1)
     table = LookupTable.from_hdf5(built.path)
     assert table.identifier == "HE-2D-NGS-26" == default_identifier(SCENE)
     assert table.geometry == "cylinder" and table.material == "neo-hookean"
@@ -543,6 +544,26 @@ def test_build_table_round_trip(tmp_path):
     assert prov["resolution"] == "coarse" and prov["ngsolve_version"] == \
         "none" and prov["software"] == "dclab-hyperlut"
     assert table.grid().shape  # usable for lookups
+    assert prov["densify"] == "none: the runs alone"
+
+    # densified (the default): the runs stay, the rest lies between them
+    dense = LookupTable.from_hdf5(build_table(
+        store, output=tmp_path / "dense.h5", min_runs=10).path)
+    rec = dense.records
+    assert len(rec) > 10 * len(valid)
+    mine = rec.merge(expect, on=["radius", "emodulus"], suffixes=("", "_run"))
+    assert len(mine) == len(valid)
+    for col in ("area_um", "deform", "volume", "inert_ratio"):
+        np.testing.assert_array_equal(mine[col], mine[col + "_run"])
+    # nothing below the stalled radius's softest run, nor beyond the ends
+    stalled = np.isclose(rec["radius"], RADII[3])
+    assert rec["emodulus"][stalled].min() >= 1.0
+    assert rec["radius"].between(RADII[0], RADII[-1]).all()
+    # the analytical D(E, r) of the fake runs between the runs (4 radii,
+    # 10 moduli over 0.3-30 kPa): 1 % (measured 0.43 %)
+    np.testing.assert_allclose(
+        rec["deform"], deform_of(rec["emodulus"], rec["radius"]), rtol=0.01)
+    assert "interpolated between the" in dense.provenance["densify"]
 
 
 def test_build_table_refuses(tmp_path):

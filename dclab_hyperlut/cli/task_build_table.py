@@ -10,7 +10,8 @@ def add_parser(subparsers) -> None:
         "build-table", help="build a look-up table from a run store",
         description="Clean the converged runs of a campaign (D <= 5e-4 "
                     "dropped, outliers by RANSAC polynomial regression), "
-                    "print what was removed, and write the table "
+                    "print what was removed, add records interpolated "
+                    "between the runs (--densify) and write the table "
                     "(default: lut_data/<identifier>.h5).")
     ap.add_argument("store", metavar="STORE", help="run store (HDF5)")
     ap.add_argument("--identifier", metavar="ID",
@@ -23,6 +24,10 @@ def add_parser(subparsers) -> None:
                          "(default 0.05)")
     ap.add_argument("--min-runs", type=int, metavar="N",
                     help="fewest valid runs to build from (default 20)")
+    ap.add_argument("--densify", type=int, metavar="N",
+                    help="interpolated records on a grid N times finer "
+                         "than the sampling in r^2 and E^-1/2 (PCHIP "
+                         "between the runs; default 4, 1: the runs alone)")
     ap.set_defaults(run=run)
 
 
@@ -33,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
         options["threshold"] = args.threshold
     if args.min_runs is not None:
         options["min_runs"] = args.min_runs
+    if args.densify is not None:
+        options["densify"] = args.densify
     try:
         built = build_table(args.store, **options)
     except (ValueError, OSError) as exc:
@@ -40,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
         return 1
     counts = built.counts
     print(built.report.describe())
-    print(f"table {built.table.identifier}: {counts['valid']} records "
-          f"({counts['stored']} runs stored, {counts['converged']} "
-          f"converged), written to {built.path}")
+    print(f"table {built.table.identifier}: {len(built.table.records)} "
+          f"records from {counts['valid']} valid runs ({counts['stored']} "
+          f"stored, {counts['converged']} converged), written to "
+          f"{built.path}")
     return 0

@@ -1,0 +1,90 @@
+"""Densified tables (:mod:`dclab_hyperlut.solver.densify`)"""
+import importlib.util
+import pathlib
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dclab_hyperlut.solver.densify import densify
+
+BENCHMARKS = pathlib.Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def power_runs(radii, emoduli):
+    """Runs of D = 0.01 (r/5)^3 E^-2, area = pi r^2 (1 + D)"""
+    r, e = (a.ravel() for a in np.meshgrid(radii, emoduli))
+    d = 0.01 * (r / 5)**3 / e**2
+    return pd.DataFrame({"radius": r, "emodulus": e, "deform": d,
+                         "area_um": np.pi * r**2 * (1 + d)})
+
+
+def test_power_law_is_reproduced_and_runs_kept():
+    runs = power_runs([3.0, 5.0, 7.0, 9.0], [0.5, 1.0, 2.0, 4.0, 8.0])
+    dense = densify(runs, 4)
+    assert len(dense) == (3 * 4 + 1) * (4 * 4 + 1)
+    kept = dense.merge(runs, on=["radius", "emodulus"], suffixes=("", "_r"))
+    assert len(kept) == len(runs)
+    np.testing.assert_array_equal(kept["deform"], kept["deform_r"])
+    # a power law is linear in (log r, log E): reproduced to rounding
+    expect = 0.01 * (dense["radius"] / 5)**3 / dense["emodulus"]**2
+    np.testing.assert_allclose(dense["deform"], expect, rtol=1e-10)
+    assert dense["radius"].between(3, 9).all()
+    assert dense["emodulus"].between(0.5, 8).all()
+    pd.testing.assert_frame_equal(
+        densify(runs, 1), runs.sort_values(["emodulus", "radius"])
+        .reset_index(drop=True))
+
+
+def test_no_radius_is_bridged_and_nothing_extrapolated():
+    runs = power_runs([3.0, 5.0, 7.0], [0.5, 1.0, 2.0, 4.0])
+    # the middle radius stalled below 2 kPa
+    runs = runs[~((runs["radius"] == 5.0) & (runs["emodulus"] < 2.0))]
+    dense = densify(runs, 4)
+    soft = dense[dense["emodulus"] < 2.0 - 1e-9]
+    assert len(soft) and soft["radius"].isin([3.0, 7.0]).all()
+    stiff = dense[dense["emodulus"] >= 2.0 - 1e-9]
+    assert stiff["radius"].between(3.0, 7.0).all() \
+        and stiff["radius"].nunique() == 9
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda df: df.drop(columns="radius"), "radius"),
+    (lambda df: df.assign(deform=-df["deform"]), "positive"),
+    (lambda df: pd.concat([df, df.iloc[:1]]), "same radius and modulus"),
+])
+def test_bad_input(change, match):
+    runs = power_runs([3.0, 5.0], [1.0, 2.0])
+    with pytest.raises(ValueError, match=match):
+        densify(change(runs))
+    with pytest.raises(ValueError, match="positive integer"):
+        densify(runs, 0)
+
+
+def test_reference_runs_from_a_sparse_sampling():
+    """HE-2D-FEM-22's own runs as the truth (dclab live): a 10 x 14
+    sampling of them, densified, looks up E within 0.6 % (95th
+    percentile) for 0.002 < D < 0.02, where the raw 84 runs are more
+    than 3 % off (measured 0.23 % and 6.6 %,
+    ``benchmarks/table_densify.py``)"""
+    sys.path.insert(0, str(BENCHMARKS))
+    try:
+        spec = importlib.util.spec_from_file_location(
+            "table_densify", BENCHMARKS / "table_densify.py")
+        bench = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bench)
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+    from dclab.features.emodulus import load_lut
+    lut, _ = load_lut("HE-2D-FEM-22")
+    truth = bench.reference_runs(lut, bench.GRIDS["HE-2D-FEM-22"])
+    runs = bench.campaign(truth, 10, 14)
+    assert len(runs) == 84
+    p95 = {}
+    for factor in (1, 4):
+        dev, d = bench.lookup_error(densify(runs, factor), truth)
+        band = (d > 0.002) & (d <= 0.02)
+        assert band.sum() > 5000
+        p95[factor] = np.percentile(dev[band], 95)
+    assert p95[4] < 0.006 and p95[1] > 0.03
