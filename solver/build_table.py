@@ -30,6 +30,7 @@ import os
 import pathlib
 import re
 
+import numpy as np
 import pandas as pd
 
 from .._version import __version__
@@ -151,6 +152,24 @@ def _campaign_runs(runs: pd.DataFrame, scene: Scene | None) -> pd.DataFrame:
     return runs
 
 
+def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
+               report: CleaningReport, factor: int) -> pd.DataFrame:
+    """The table's records: the valid runs and, for `factor` > 1, the
+    records interpolated between them (:mod:`.densify`). The runs dropped
+    for their small deformation support the interpolation at the stiff
+    end (a radius's spline would otherwise stop at its last run above
+    the limit); no record at or below the limit is kept."""
+    small = report.removed.index[
+        report.removed["reason"].str.startswith("small")]
+    support = converged.loc[small]
+    support = support[np.isfinite(support["deform"])
+                      & (support["deform"] > 0)]
+    runs = pd.concat([cleaned, support]).loc[:, list(RECORD_COLUMNS)]
+    records = densify_records(runs.astype(float), factor)
+    records = records[records["deform"] > report.settings["deform_min"]]
+    return records.reset_index(drop=True)
+
+
 def build_table(store_path: str | os.PathLike,
                 identifier: str | None = None,
                 output: str | os.PathLike | None = None,
@@ -210,9 +229,7 @@ def build_table(store_path: str | os.PathLike,
             f"Only {len(cleaned)} valid runs in '{store_path}' ({len(runs)} "
             f"stored, {len(converged)} converged, {len(report.removed)} "
             f"removed by the cleaning); a table needs at least {min_runs}.")
-    records = densify_records(
-        cleaned.loc[:, list(RECORD_COLUMNS)].astype(float), densify)
-    records = records.loc[:, list(RECORD_COLUMNS)]
+    records = _densified(cleaned, converged, report, densify)
     versions = [json.loads(v) or {} for v in cleaned["versions"]]
     fluid = TableFluid(scene.fluid.model, viscosity=scene.fluid.viscosity,
                        m=scene.fluid.m, n=scene.fluid.n)

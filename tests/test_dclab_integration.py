@@ -187,35 +187,30 @@ def test_real_measurement_temp_feature(shared_rtdc):
 def test_regenerated_table_in_dclab_against_he_2d_fem_22():
     """dclab's own ds["emodulus"] with our regenerated HE-2D-NGS-26
 
-    Independent reference: dclab's HE-2D-FEM-22 (COMSOL, same scene) at
-    the same events. Measured (benchmarks/compare_store.py, the runs
-    themselves): median |E/E_ref - 1| 0.35 %, 95th percentile 0.67 %; the
-    events here are interpolated in both tables (69 records in ours;
-    measured here: median 0.97 %, 95th percentile 3.9 %).
+    Independent reference: the records of dclab's HE-2D-FEM-22, each a
+    COMSOL run of the same scene. Looked up in ours by dclab in the
+    table's reference conditions (no pixelation correction, scaling the
+    identity), every 4th record with D > 5e-4: 97.8 % of them inside
+    ours, median |E/E_ref - 1| 0.26 %, 95th percentile 1.5 % (all
+    records: the same,
+    ``benchmarks/table_vs_reference.py``; the issue asks for 1 % and
+    3 %). And ds["emodulus"] with our table equals our plugin's lookup.
     """
     table = dh.catalog.load_table("HE-2D-NGS-26")
-    rec = table.records
-    rng = np.random.default_rng(7)
-    # events on the lines between neighbouring runs of the table
-    i = rng.integers(0, len(rec), 400)
-    j = rng.integers(0, len(rec), 400)
-    w = rng.uniform(0, 1, 400)
-    area = w * rec["area_um"].to_numpy()[i] \
-        + (1 - w) * rec["area_um"].to_numpy()[j]
-    deform = w * rec["deform"].to_numpy()[i] \
-        + (1 - w) * rec["deform"].to_numpy()[j]
-    ds = dict_dataset(area, deform)
+    ref, _ = dload.load_lut("HE-2D-FEM-22")
+    ref = ref[ref[:, 1] > 5e-4][::4]  # 4098 of them, for speed
+    ours = demod.get_emodulus(
+        area_um=ref[:, 0], deform=ref[:, 1],
+        medium=table.reference_viscosity, channel_width=20,
+        flow_rate=0.04, px_um=0, temperature=None, visc_model=None,
+        lut_data="HE-2D-NGS-26")
+    inside = np.isfinite(ours)
+    assert inside.mean() > 0.95
+    dev = np.abs(ours[inside] / ref[inside, 2] - 1)
+    assert np.median(dev) < 0.01
+    assert np.percentile(dev, 95) < 0.03
+    # the plugin's lookup and dclab's agree on measured-like events
+    ds = dict_dataset(ref[::5, 0], ref[::5, 1])
     use_lut(ds, "HE-2D-NGS-26")
-    theirs = ds["emodulus"]
-    ours = dh.emodulus(ds)
-    np.testing.assert_allclose(ours, theirs, rtol=1e-3, equal_nan=True)
-    ds.config["calculation"]["emodulus lut"] = "HE-2D-FEM-22"
-    ref = ds["emodulus"]
-    both = np.isfinite(theirs) & np.isfinite(ref) & (deform > 0.01)
-    assert both.sum() > 50
-    dev = np.abs(theirs[both] / ref[both] - 1)
-    # interpolation between the sparse records adds to the runs' 0.3 %
-    assert np.median(dev) < 0.02
-    assert np.percentile(dev, 95) < 0.06
-    print("median", np.median(dev), "p95", np.percentile(dev, 95),
-          both.sum())
+    np.testing.assert_allclose(dh.emodulus(ds), ds["emodulus"], rtol=1e-3,
+                               equal_nan=True)
