@@ -34,6 +34,15 @@ MAX_STEP_RATIO = 2.0
 #: Smallest continuation step: ratio of consecutive moduli minus one
 MIN_STEP = 0.002
 
+#: A continuation that stalls between two requested moduli also yields
+#: its last converged state, at its own modulus, when that lies this
+#: much (relative) below the last modulus reached: a steady state like
+#: any other, and the softest one of the radius (the soft edge of a
+#: table, where D grows fastest; session 8)
+SOFTEST_MIN_GAIN = 0.005
+#: The `reason` of such a result (converged)
+SOFTEST_REASON = "softest state before the continuation stalled"
+
 #: Newton steps per continuation step before the step is halved
 NEWTON_MAXIT = 15
 
@@ -255,6 +264,30 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
             logger.debug("after %s: %s", way.__name__, rep.reason)
         return None, None
 
+    def observe(result: RunResult) -> RunResult:
+        """Fill `result` with the observables of the current state"""
+        result.converged = True
+        result.cell_speed = model.speed() * 1e-3  # um/ms = mm/s -> m/s
+        obs = measure(model)
+        for key, value in obs.as_dict().items():
+            setattr(result, key, value)
+        result.contour = obs.contour.tolist()
+        if scene.geometry == "cylinder":
+            result.volume_rotational = result.volume
+            stress = surface_stresses(model)
+            result.peak_surface_pressure = stress.peak_pressure
+            result.peak_surface_shear = stress.peak_shear
+        else:
+            from .square import surface_stresses as square_stresses
+            result.volume_rotational = model.last_shape.volume_rotational
+            if model.reference_map is None:
+                stress = square_stresses(model)
+                result.peak_surface_pressure = stress.peak_pressure
+                result.peak_surface_shear = stress.peak_shear
+            # after a remeshing the sphere's points are no longer the
+            # interface of the mesh: the stresses are not measured (None)
+        return result
+
     # 1. nearly rigid cell, Newtonian (Stokes: linear), then the fluid
     e_start = max(RIGID_EMODULUS, targets[0])
     try:
@@ -289,6 +322,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                      model.min_jacobian())
         return final
 
+    last_ok, last_target = rep, e_start
     for target in targets:
         while e_now > target * (1 + 1e-12):
             vec = model.gf.vec
@@ -327,6 +361,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                              model.mesh_quality())
             if rep.converged and np.all(np.isfinite(vec.FV().NumPy())):
                 e_now = e_next
+                last_ok = rep
                 history = history[-1:] + [(1 / e_now,
                                            vec.FV().NumPy().copy())]
                 log_step = min(log_step * 1.5, math.log(MAX_STEP_RATIO))
@@ -351,6 +386,20 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                 reason = (f"continuation stalled at E = {e_now:.4g} kPa "
                           f"(target {target:.4g}): {rep.reason}; smallest "
                           f"mesh Jacobian {model.min_jacobian():.2f}")
+                if (e_now < last_target * (1 - SOFTEST_MIN_GAIN)
+                        and model.min_jacobian() >= MIN_VALID_JACOBIAN):
+                    # the last converged state is a steady state too, at
+                    # its own modulus: beyond the last target reached
+                    edge = blank(e_now)
+                    edge.min_mesh_jacobian = model.min_jacobian()
+                    edge.residual = last_ok.residual
+                    edge.iterations = last_ok.iterations
+                    edge.emodulus_reached = e_now
+                    edge.reason = SOFTEST_REASON
+                    observe(edge)
+                    edge.seconds = time.perf_counter() - t0
+                    t0 = time.perf_counter()
+                    yield edge
                 yield from failed(target, reason, rep, e_now)
                 return
         # a state on a degenerate fluid mesh is re-solved on a fresh one
@@ -368,28 +417,10 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                       "failed")
             yield from failed(target, reason, rep, e_now)
             return
-        result.converged = True
-        result.cell_speed = model.speed() * 1e-3  # um/ms = mm/s -> m/s
-        obs = measure(model)
-        for key, value in obs.as_dict().items():
-            setattr(result, key, value)
-        result.contour = obs.contour.tolist()
-        if scene.geometry == "cylinder":
-            result.volume_rotational = result.volume
-            stress = surface_stresses(model)
-            result.peak_surface_pressure = stress.peak_pressure
-            result.peak_surface_shear = stress.peak_shear
-        else:
-            from .square import surface_stresses as square_stresses
-            result.volume_rotational = model.last_shape.volume_rotational
-            if model.reference_map is None:
-                stress = square_stresses(model)
-                result.peak_surface_pressure = stress.peak_pressure
-                result.peak_surface_shear = stress.peak_shear
-            # after a remeshing the sphere's points are no longer the
-            # interface of the mesh: the stresses are not measured (None)
+        observe(result)
         result.seconds = time.perf_counter() - t0
         t0 = time.perf_counter()
+        last_target = target
         yield result
 
 

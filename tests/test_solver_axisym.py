@@ -270,6 +270,31 @@ def test_no_step_is_taken_onto_a_degenerate_mesh(monkeypatch):
     assert res.emodulus_reached > 2.0
 
 
+def test_stalled_continuation_yields_its_softest_state(monkeypatch):
+    """The last converged state before a stall is a result at its own
+    modulus (the soft edge of a radius), the same state a direct run at
+    that modulus finds. The stall is forced as above (r = 6 um, trusted
+    Jacobian 0.9, no remeshing)"""
+    with monkeypatch.context() as m:
+        m.setattr(solver_run, "MIN_VALID_JACOBIAN", 0.9)
+        m.setattr(solver_run, "MAX_REMESH", 0)
+        m.setattr(solver_run, "MIN_STEP", 0.05)
+        res = list(solver_run.continuation(
+            Scene(radius=6.0, resolution="coarse"), [4.0, 2.0]))
+    assert [r.converged for r in res] == [True, True, False]
+    stiff, edge, failed = res
+    assert edge.reason == solver_run.SOFTEST_REASON
+    e_edge = edge.scene["emodulus"]
+    assert e_edge == edge.emodulus_reached == failed.emodulus_reached
+    assert 2.0 < e_edge < 4.0 * (1 - solver_run.SOFTEST_MIN_GAIN)
+    assert edge.min_mesh_jacobian >= 0.9 and edge.deform > stiff.deform
+    direct = simulate(Scene(radius=6.0, emodulus=e_edge,
+                            resolution="coarse"))
+    assert direct.converged and direct.remeshings == 0
+    assert edge.deform == pytest.approx(direct.deform, rel=1e-3)
+    assert edge.area_um == pytest.approx(direct.area_um, rel=1e-5)
+
+
 def test_simulate_cli_json(capsys):
     code = cli.main(["simulate", "--radius", "4", "--emodulus", "5",
                      "--resolution", "coarse", "--json"])
