@@ -81,6 +81,7 @@ import uuid
 
 import numpy as np
 
+from .run import SOFTEST_REASON
 from .scene import Scene
 from .store import append_runs, family_key, read_runs, run_key, run_record
 
@@ -134,6 +135,9 @@ class CampaignSummary:
     stored: int = 0
     converged: int = 0
     not_converged: int = 0
+    #: softest states of stalled radii, stored beyond the plan
+    #: (:data:`.run.SOFTEST_REASON`)
+    softest: int = 0
     errors: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
@@ -147,7 +151,9 @@ class CampaignSummary:
                 f"({self.converged} converged, {self.not_converged} not), "
                 f"{self.skipped_done} already in the store, "
                 f"{self.skipped_stalled} skipped below a stall, "
-                f"{self.seconds:.1f} s")
+                + (f"{self.softest} softest states of stalled radii "
+                   "stored besides, " if self.softest else "")
+                + f"{self.seconds:.1f} s")
         if self.errors:
             text += (f"; {len(self.errors)} radii failed (run the campaign "
                      "again to resume them)")
@@ -411,11 +417,14 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         if not new:
             return
         append_runs(store_path, new)
-        summary.stored += len(new)
-        summary.converged += sum(bool(rec["converged"]) for rec in new)
+        extra = sum(rec.get("reason") == SOFTEST_REASON for rec in new)
+        summary.softest += extra
+        summary.stored += len(new) - extra
+        summary.converged += sum(bool(rec["converged"]) for rec in new) \
+            - extra
         summary.not_converged = summary.stored - summary.converged
         if bar is not None:
-            bar.update(len(new))
+            bar.update(len(new) - extra)
             bar.set_postfix(converged=summary.converged,
                             failed=summary.not_converged)
 

@@ -31,7 +31,7 @@ from dclab_hyperlut.solver.build_table import (build_table,
                                                reference_viscosity)
 from dclab_hyperlut.solver.campaign import run_campaign, shard_dir
 from dclab_hyperlut.solver.cleaning import clean_runs, ransac_polyfit
-from dclab_hyperlut.solver.run import RunResult
+from dclab_hyperlut.solver.run import SOFTEST_REASON, RunResult
 from dclab_hyperlut.solver.sampling import (R_MAX, R_MIN, sample_emoduli,
                                             sample_radii, sampling_plan)
 from dclab_hyperlut.solver.store import (append_runs, family_key, read_runs,
@@ -83,8 +83,12 @@ class FakeRunner:
         previous one (proves results are stored during a radius)
     pid_file
         Write the process id here
+    softest
+        At a stall, yield the softest state first (at the stall's
+        modulus), as :func:`run.continuation` does
     """
     stall_below: dict = field(default_factory=dict)
+    softest: bool = False
     outliers: tuple = ()
     crash_after: dict = field(default_factory=dict)
     delay: float = 0.0
@@ -100,12 +104,18 @@ class FakeRunner:
         bad = {tuple(p) for p in self.outliers}
         stall = self.stall_below.get(round(scene.radius, 6), 0.0)
         crash = self.crash_after.get(round(scene.radius, 6))
+        previous_ok = True
         for i, emod in enumerate(sorted(emoduli, reverse=True)):
             if crash is not None and i == crash:
                 raise RuntimeError("the solver crashed (planted)")
             if i and self.wait_for_store:
                 self.seen_in_store.append(self._wait(scene, previous))
             time.sleep(self.delay)
+            if emod < stall and self.softest and previous_ok:
+                edge = fake_result(scene, stall)
+                edge.reason = SOFTEST_REASON
+                yield edge
+            previous_ok = emod >= stall
             if emod < stall:
                 res = RunResult(scene=scene.with_(emodulus=emod).as_dict(),
                                 converged=False, residual=1.0,
@@ -217,7 +227,7 @@ def test_run_keys():
 APPENDER = """\
 import itertools, sys
 from dclab_hyperlut.solver.store import append_runs, run_record
-from dclab_hyperlut.solver.run import RunResult
+from dclab_hyperlut.solver.run import SOFTEST_REASON, RunResult
 from dclab_hyperlut.solver.scene import Scene
 scene = Scene(radius=5.0)
 print("ready", flush=True)
@@ -416,6 +426,29 @@ def test_stalled_radius_is_not_retried_unless_asked(tmp_path):
     summary = run_fake(store, runner, RADII, EMODULI, retry_failed=True)
     assert runner.calls == [(RADII[1], tuple(sorted(soft, reverse=True)))]
     assert read_runs(store)["converged"].all()
+
+
+def test_softest_state_of_a_stalled_radius_is_stored_besides(tmp_path):
+    store = tmp_path / "runs.h5"
+    r_stall = round(float(RADII[1]), 6)
+    assert 1.0 not in rounded(EMODULI)
+    summary = run_fake(store, FakeRunner(stall_below={r_stall: 1.0},
+                                         softest=True), RADII, EMODULI)
+    soft = [e for e in EMODULI if e < 1.0]
+    assert summary.complete and summary.softest == 1
+    assert summary.stored == summary.planned == len(RADII) * len(EMODULI)
+    assert summary.not_converged == len(soft)
+    assert "1 softest states of stalled radii" in summary.describe()
+    runs = read_runs(store)
+    edge = runs[runs["reason"] == SOFTEST_REASON]
+    assert len(edge) == 1 and edge["converged"].all()
+    assert edge["emodulus"].iloc[0] == 1.0
+    assert np.isclose(edge["radius"].iloc[0], RADII[1])
+    # a table point like the others
+    built = build_table(store, output=tmp_path / "t.h5", min_runs=5,
+                        densify=1)
+    assert ((built.table.records["emodulus"] == 1.0)
+            & np.isclose(built.table.records["radius"], RADII[1])).sum() == 1
 
 
 def test_local_processes_single_threaded(tmp_path):
