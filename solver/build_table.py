@@ -195,7 +195,7 @@ def build_table(store_path: str | os.PathLike,
         Fewest valid runs to build from
     densify
         Records on a grid this many times finer than the sampling, in
-        r² and E^-1/2, between the valid runs (:mod:`.densify`); 1
+        log r and log E, between the valid runs (:mod:`.densify`); 1
         writes the runs alone
     **cleaning
         Passed to :func:`.cleaning.clean_runs` (model, degree,
@@ -252,7 +252,7 @@ def build_table(store_path: str | os.PathLike,
         "cleaning": report.summary(),
         "densify": (f"{len(records) - counts['valid']} records interpolated "
                     f"between the {counts['valid']} valid runs, {densify} "
-                    "times finer than the sampling in r^2 and E^-1/2 "
+                    "times finer than the sampling in log r and log E "
                     "(PCHIP, dclab_hyperlut.solver.densify)"
                     if densify > 1 else "none: the runs alone"),
         "scene": base,

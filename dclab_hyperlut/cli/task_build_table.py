@@ -26,7 +26,7 @@ def add_parser(subparsers) -> None:
                     help="fewest valid runs to build from (default 20)")
     ap.add_argument("--densify", type=int, metavar="N",
                     help="interpolated records on a grid N times finer "
-                         "than the sampling in r^2 and E^-1/2 (PCHIP "
+                         "than the sampling in log r and log E (PCHIP "
                          "between the runs; default 4, 1: the runs alone)")
     ap.set_defaults(run=run)
 
