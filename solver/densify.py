@@ -32,24 +32,6 @@ FACTOR = 4
 LOG_COLUMNS = ("deform",)
 
 
-def _R(radius):
-    """The coordinate across radii: log r (D ~ r^3 at small D)"""
-    return np.log(radius)
-
-
-def _RI(x):
-    return np.exp(x)
-
-
-def _S(emodulus):
-    """The coordinate along E: -log E (D ~ E^-2 at small D)"""
-    return -np.log(emodulus)
-
-
-def _SI(s):
-    return np.exp(-np.asarray(s))
-
-
 #: Relative tolerance within which moduli and radii are the same node
 _SAME = 1e-9
 
@@ -125,8 +107,11 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
         return records.sort_values(["emodulus", "radius"]) \
             .reset_index(drop=True)
     data[:, logs] = np.log(data[:, logs])
-    xr = _R(records["radius"].to_numpy(dtype=float))
-    s = _S(records["emodulus"].to_numpy(dtype=float))
+    # the coordinates: log r (D ~ r^3 at small D), log E (D ~ E^-2);
+    # the dense grids hold the sampling's coordinates exactly, so that
+    # the range comparisons below are exact
+    xr = np.log(records["radius"].to_numpy(dtype=float))
+    s = np.log(records["emodulus"].to_numpy(dtype=float))
 
     radii = np.unique(xr)
     moduli = np.unique(s)
@@ -155,7 +140,7 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
             else:
                 vals = _pchip(radii[seg], along[seg, j])(here)
             for rr, v in zip(here, vals):
-                rows.append((_RI(rr), _SI(sj), *v))
+                rows.append((np.exp(rr), np.exp(sj), *v))
     dense = pd.DataFrame(rows, columns=["radius", "emodulus", *values])
     # the sampled radii and moduli exactly, not through their coordinates
     for col in ("radius", "emodulus"):
@@ -168,8 +153,6 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
         if is_log:
             dense[col] = np.exp(dense[col])
 
-    # (the dense grids hold the sampling's coordinates exactly: the
-    # comparisons above are exact)
     # the runs themselves replace the dense nodes at their (r, E)
     taken = pd.MultiIndex.from_frame(records[["radius", "emodulus"]])
     dense = dense[~pd.MultiIndex.from_frame(

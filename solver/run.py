@@ -264,6 +264,16 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
             logger.debug("after %s: %s", way.__name__, rep.reason)
         return None, None
 
+    def state(emod: float, rep) -> RunResult:
+        """The current state's record as the result at `emod` (its
+        solve `rep`), observables not filled in yet"""
+        result = blank(emod)
+        result.min_mesh_jacobian = model.min_jacobian()
+        result.residual = rep.residual
+        result.iterations = rep.iterations
+        result.emodulus_reached = e_now
+        return result
+
     def observe(result: RunResult) -> RunResult:
         """Fill `result` with the observables of the current state"""
         result.converged = True
@@ -390,11 +400,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                         and model.min_jacobian() >= MIN_VALID_JACOBIAN):
                     # the last converged state is a steady state too, at
                     # its own modulus: beyond the last target reached
-                    edge = blank(e_now)
-                    edge.min_mesh_jacobian = model.min_jacobian()
-                    edge.residual = last_ok.residual
-                    edge.iterations = last_ok.iterations
-                    edge.emodulus_reached = e_now
+                    edge = state(e_now, last_ok)
                     edge.reason = SOFTEST_REASON
                     observe(edge)
                     edge.seconds = time.perf_counter() - t0
@@ -406,11 +412,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
         if (model.min_jacobian() < REMESH_JACOBIAN
                 and stats["remeshings"] < MAX_REMESH):
             rep = remesh_now() or rep
-        result = blank(target)
-        result.min_mesh_jacobian = model.min_jacobian()
-        result.residual = rep.residual
-        result.iterations = rep.iterations
-        result.emodulus_reached = e_now
+        result = state(target, rep)
         if result.min_mesh_jacobian < MIN_VALID_JACOBIAN:
             reason = (f"the fluid mesh degenerated (smallest Jacobian "
                       f"{result.min_mesh_jacobian:.2f}) and remeshing "
