@@ -69,6 +69,7 @@ import contextlib
 import ctypes
 from dataclasses import dataclass, field
 import json
+import math
 import multiprocessing
 import os
 import pathlib
@@ -76,14 +77,15 @@ import signal
 import sys
 import time
 import traceback
-from typing import Callable, Iterable, Iterator, Sequence
+from typing import Callable, Iterable, Iterator, Mapping, Sequence
 import uuid
 
 import numpy as np
 
 from .run import SOFTEST_REASON
 from .scene import Scene
-from .store import append_runs, family_key, read_runs, run_key, run_record
+from .store import (append_runs, family_key, read_runs, run_key, run_record,
+                    scene_from_dict)
 
 #: A runner: (scene, moduli [kPa]) -> one RunResult per modulus, from
 #: stiff to soft (:func:`dclab_hyperlut.solver.run.continuation`)
@@ -111,12 +113,16 @@ class RadiusTask:
         The runner (None: the solver's continuation)
     contour
         Keep the contours
+    min_step
+        The continuation's smallest step (None: the runner's default;
+        :func:`dclab_hyperlut.solver.run.continuation`)
     """
     scene: Scene
     emoduli: tuple[float, ...]
     shard: str
     runner: Runner | None = None
     contour: bool = False
+    min_step: float | None = None
 
 
 @dataclass
@@ -207,8 +213,9 @@ def solve_radius(task: RadiusTask) -> TaskOutcome:
     shard = pathlib.Path(task.shard)
     write = shard.parent.is_dir()  # the parent's folder, if shared
     records: list[dict] = []
+    options = {} if task.min_step is None else {"min_step": task.min_step}
     try:
-        for result in runner(task.scene, list(task.emoduli)):
+        for result in runner(task.scene, list(task.emoduli), **options):
             rec = run_record(result, contour=task.contour)
             records.append(rec)
             if write:
@@ -298,8 +305,60 @@ def _make_executor(executor, jobs: int) -> tuple[Executor, Callable]:
     return pool, close
 
 
+#: Young's moduli [kPa] of every radius, or radius [µm] -> its moduli
+Moduli = Sequence[float] | Mapping[float, Sequence[float]]
+
+
+def _moduli_of(emoduli: Moduli, radius: float) -> Sequence[float]:
+    """The moduli of `radius` in a sampling (:data:`Moduli`)"""
+    if not isinstance(emoduli, Mapping):
+        return emoduli
+    for key, values in emoduli.items():
+        if math.isclose(float(key), radius, rel_tol=1e-9, abs_tol=0):
+            return values
+    raise ValueError(f"no Young's moduli given for the radius {radius} um")
+
+
+def moduli_reached(store_path: str | os.PathLike, scene: Scene
+                   ) -> dict[float, list[float]]:
+    """The radii and moduli of another campaign's converged runs
+
+    To run a table again at another resolution preset on the same
+    sampling and only as far as it reached (the campaign of a coarse
+    preset knows where each radius stalls: a finer one then spends no
+    time searching for that edge). Softest states of stalled radii
+    (:data:`.run.SOFTEST_REASON`) count as converged runs.
+
+    Parameters
+    ----------
+    store_path
+        The other campaign's run store
+    scene
+        The new campaign's scene: the stored runs must have the same
+        scene up to radius, modulus and resolution preset
+
+    Returns
+    -------
+    moduli
+        Radius [µm] -> Young's moduli [kPa], stiff to soft
+    """
+    frame = read_runs(store_path)
+    want = family_key(scene.with_(resolution="coarse"))
+    same = np.array([family_key(scene_from_dict(sc).with_(
+        resolution="coarse")) == want for sc in frame["scene"]], dtype=bool)
+    frame = frame[same & frame["converged"].astype(bool).to_numpy()]
+    if frame.empty:
+        raise ValueError(f"{store_path} holds no converged run of this "
+                         "scene (up to the resolution preset)")
+    out: dict[float, list[float]] = {}
+    for radius, emod in zip(frame["radius"].astype(float),
+                            frame["emodulus"].astype(float)):
+        out.setdefault(radius, []).append(emod)
+    return {r: sorted(set(e), reverse=True) for r, e in sorted(out.items())}
+
+
 def plan_tasks(store_path: str | os.PathLike, scene: Scene,
-               radii: Sequence[float], emoduli: Sequence[float],
+               radii: Sequence[float], emoduli: Moduli,
                retry_failed: bool = False
                ) -> tuple[dict[float, list[float]], int, int]:
     """The moduli each radius still needs
@@ -313,7 +372,8 @@ def plan_tasks(store_path: str | os.PathLike, scene: Scene,
     radii
         Radii [µm]
     emoduli
-        Young's moduli [kPa]
+        Young's moduli [kPa] of every radius, or radius -> its moduli
+        (:func:`moduli_reached`)
     retry_failed
         Run the not-converged runs again, and the moduli below them
 
@@ -337,7 +397,8 @@ def plan_tasks(store_path: str | os.PathLike, scene: Scene,
         failed = here["emodulus"][~here["converged"].astype(bool)]
         stall = float(failed.max()) if len(failed) else 0.0
         left = []
-        for emod in sorted({float(e) for e in emoduli}, reverse=True):
+        for emod in sorted({float(e) for e in _moduli_of(emoduli, radius)},
+                           reverse=True):
             key = run_key(scene.with_(radius=radius, emodulus=emod))
             if key in converged and (converged[key] or not retry_failed):
                 done += 1
@@ -351,12 +412,12 @@ def plan_tasks(store_path: str | os.PathLike, scene: Scene,
 
 
 def run_campaign(store_path: str | os.PathLike, scene: Scene,
-                 radii: Sequence[float], emoduli: Sequence[float],
+                 radii: Sequence[float], emoduli: Moduli,
                  executor: Executor | str | None = None,
                  jobs: int | None = None, progress: bool = True,
                  retry_failed: bool = False, contour: bool = False,
-                 runner: Runner | None = None, poll: float = 2.0
-                 ) -> CampaignSummary:
+                 runner: Runner | None = None, poll: float = 2.0,
+                 min_step: float | None = None) -> CampaignSummary:
     """Simulate every (radius, modulus) pair and store each run at once
 
     Parameters
@@ -370,7 +431,8 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         Radii [µm] (:func:`.sampling.sample_radii`)
     emoduli
         Young's moduli [kPa] of every radius
-        (:func:`.sampling.sample_emoduli`)
+        (:func:`.sampling.sample_emoduli`), or radius -> its moduli
+        (:func:`moduli_reached`)
     executor
         None: `jobs` local processes; a Dask scheduler address: that
         cluster; or a ``concurrent.futures.Executor`` (not shut down)
@@ -389,6 +451,10 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         process executors
     poll
         Seconds between two merges of the shards into the store
+    min_step
+        The continuation's smallest step (None: its default): a stall
+        is searched for only down to this relative step of E
+        (:func:`dclab_hyperlut.solver.run.continuation`)
 
     Returns
     -------
@@ -462,7 +528,7 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
                     emoduli=tuple(todo[radius]),
                     shard=str(folder / f"r{radius:.6f}-{uuid.uuid4().hex}"
                                        ".jsonl"),
-                    runner=runner, contour=contour)
+                    runner=runner, contour=contour, min_step=min_step)
                 pending[pool.submit(solve_radius, task)] = task
             while pending:
                 finished, _ = wait(pending, timeout=poll,

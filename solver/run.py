@@ -163,8 +163,8 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
     return last
 
 
-def continuation(scene: Scene, emoduli, num_threads: int = 1
-                 ) -> Iterator[RunResult]:
+def continuation(scene: Scene, emoduli, num_threads: int = 1,
+                 min_step: float | None = None) -> Iterator[RunResult]:
     """Steady states of the cell of `scene` at several Young's moduli
 
     One continuation from the nearly rigid cell down through `emoduli`
@@ -179,6 +179,12 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
         Young's moduli [kPa], any order (solved from stiff to soft)
     num_threads
         NGSolve threads (keep 1 when running one process per core)
+    min_step
+        The continuation stalls when its step, halved after each
+        failure, falls below this relative change of E (default
+        :data:`MIN_STEP`): the reach at a soft edge traded for time, a
+        larger value ends the search sooner (every failed step of a
+        medium-preset cell costs about 100 s)
 
     Yields
     ------
@@ -195,6 +201,10 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
     targets = sorted({float(e) for e in emoduli}, reverse=True)
     if not targets or min(targets) <= 0:
         raise ValueError(f"Young's moduli must be positive, got {emoduli}")
+    min_step = MIN_STEP if min_step is None else float(min_step)
+    if not 0 < min_step < MAX_STEP_RATIO - 1:
+        raise ValueError(f"min_step must lie in (0, {MAX_STEP_RATIO - 1:g}),"
+                         f" got {min_step}")
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()
@@ -392,9 +402,10 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1
                     and remesh_now() is not None):
                 log_step *= 2
                 continue
-            if log_step < math.log(1 + MIN_STEP):
+            if log_step < math.log(1 + min_step):
                 reason = (f"continuation stalled at E = {e_now:.4g} kPa "
-                          f"(target {target:.4g}): {rep.reason}; smallest "
+                          f"(target {target:.4g}, smallest step "
+                          f"{min_step:.3g}): {rep.reason}; smallest "
                           f"mesh Jacobian {model.min_jacobian():.2f}")
                 if (e_now < last_target * (1 - SOFTEST_MIN_GAIN)
                         and model.min_jacobian() >= MIN_VALID_JACOBIAN):

@@ -95,10 +95,12 @@ class FakeRunner:
     wait_for_store: str | None = None
     pid_file: str | None = None
     calls: list = field(default_factory=list)
+    options: list = field(default_factory=list)
     seen_in_store: list = field(default_factory=list)
 
-    def __call__(self, scene, emoduli):
+    def __call__(self, scene, emoduli, **options):
         self.calls.append((scene.radius, tuple(emoduli)))
+        self.options.append(options)
         if self.pid_file:
             pathlib.Path(self.pid_file).write_text(str(os.getpid()))
         bad = {tuple(p) for p in self.outliers}
@@ -451,6 +453,38 @@ def test_softest_state_of_a_stalled_radius_is_stored_besides(tmp_path):
             & np.isclose(built.table.records["radius"], RADII[1])).sum() == 1
 
 
+def test_campaign_like_another_store(tmp_path):
+    """A finer preset on the radii and moduli a coarse campaign reached
+    (its softest state included): every one planned, nothing searched
+    below, the continuation's smallest step passed on"""
+    coarse = tmp_path / "coarse.h5"
+    r_stall = round(float(RADII[1]), 6)
+    run_fake(coarse, FakeRunner(stall_below={r_stall: 1.0}, softest=True),
+             RADII, EMODULI)
+    medium = SCENE.with_(resolution="medium")
+    plan = campaign_mod.moduli_reached(coarse, medium)
+    runs = read_runs(coarse)
+    assert sum(map(len, plan.values())) == runs["converged"].sum()
+    assert plan[RADII[1]] == sorted([e for e in EMODULI if e >= 1.0]
+                                    + [1.0], reverse=True)
+    runner = FakeRunner()
+    summary = run_fake(tmp_path / "medium.h5", runner, list(plan), plan,
+                       scene=medium, min_step=0.03)
+    assert summary.complete and summary.not_converged == 0
+    assert summary.planned == runs["converged"].sum()
+    assert {r: list(e) for r, e in runner.calls} == plan
+    assert runner.options == [{"min_step": 0.03}] * len(plan)
+    stored = read_runs(tmp_path / "medium.h5")
+    assert {json.loads(sc)["resolution"] for sc in stored["scene"]} == \
+        {"medium"}
+    # another fluid is not "like" the coarse campaign
+    with pytest.raises(ValueError, match="no converged run of this scene"):
+        campaign_mod.moduli_reached(coarse, Scene(resolution="medium"))
+    # a radius without moduli in the mapping
+    with pytest.raises(ValueError, match="no Young's moduli given"):
+        run_fake(tmp_path / "x.h5", FakeRunner(), [5.5], plan)
+
+
 def test_local_processes_single_threaded(tmp_path):
     """The default executor: spawned processes, one thread each"""
     store = tmp_path / "runs.h5"
@@ -661,6 +695,21 @@ def test_cli_campaign_and_build_table(tmp_path, monkeypatch, capsys):
     assert cli.main(["build-table", store, "-o", str(output),
                      "--min-runs", "1000"]) == 1
     assert "a table needs at least 1000" in capsys.readouterr().err
+    # the same runs at the medium preset, with a shorter stall search
+    code = cli.main(["campaign", str(tmp_path / "medium.h5"), "--like",
+                     store, "--viscosity", "6", "--resolution", "medium",
+                     "--min-step", "0.05", "--no-progress"])
+    assert code == 0 and "24 of 24 runs stored" in capsys.readouterr().out
+    assert seen["min_step"] == 0.05
+    assert seen["scene"].resolution == "medium"
+    assert seen["emoduli"] == campaign_mod.moduli_reached(store,
+                                                          seen["scene"])
+    for bad, error in ((["--min-step", "1.5"], "--min-step must lie"),
+                       (["--like", str(tmp_path / "none.h5")],
+                        "no converged run")):
+        assert cli.main(["campaign", str(tmp_path / "m2.h5"),
+                         "--no-progress", *bad]) == 1
+        assert error in capsys.readouterr().err
 
 
 def test_scene_options_shared_with_simulate():

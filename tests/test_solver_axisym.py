@@ -278,11 +278,12 @@ def test_stalled_continuation_yields_its_softest_state(monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(solver_run, "MIN_VALID_JACOBIAN", 0.9)
         m.setattr(solver_run, "MAX_REMESH", 0)
-        m.setattr(solver_run, "MIN_STEP", 0.05)
         res = list(solver_run.continuation(
-            Scene(radius=6.0, resolution="coarse"), [4.0, 2.0]))
+            Scene(radius=6.0, resolution="coarse"), [4.0, 2.0],
+            min_step=0.05))
     assert [r.converged for r in res] == [True, True, False]
     stiff, edge, failed = res
+    assert "smallest step 0.05)" in failed.reason
     assert edge.reason == solver_run.SOFTEST_REASON
     e_edge = edge.scene["emodulus"]
     assert e_edge == edge.emodulus_reached == failed.emodulus_reached
@@ -293,6 +294,13 @@ def test_stalled_continuation_yields_its_softest_state(monkeypatch):
     assert direct.converged and direct.remeshings == 0
     assert edge.deform == pytest.approx(direct.deform, rel=1e-3)
     assert edge.area_um == pytest.approx(direct.area_um, rel=1e-5)
+
+
+@pytest.mark.parametrize("min_step", [0.0, -0.1, 1.0, float("nan")])
+def test_continuation_refuses_a_bad_smallest_step(min_step):
+    with pytest.raises(ValueError, match="min_step must lie in"):
+        next(solver_run.continuation(Scene(resolution="coarse"), [2.0],
+                                     min_step=min_step))
 
 
 def test_simulate_cli_json(capsys):

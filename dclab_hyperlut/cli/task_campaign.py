@@ -13,6 +13,13 @@ same command again resumes: runs in the store are skipped, and so are
 the moduli at and below a stalled continuation (--retry-failed runs
 them again). Build the table with 'dclab-hyperlut build-table STORE'.
 
+--like OTHER takes the radii and moduli of OTHER's converged runs
+instead of the sampling: the same table at another --resolution, as far
+as OTHER reached (no time spent searching for the soft edge again).
+--min-step trades reach at a stall for time: the continuation's step is
+halved after each failure down to this relative change of E (default
+0.002; each failed step of a medium-preset cell costs about 100 s).
+
 exit codes: 0 every planned run stored, 1 a radius failed (run again to
 resume it) or a bad scene, 2 bad command line.
 """
@@ -44,6 +51,13 @@ def add_parser(subparsers) -> None:
     ap.add_argument("--scheduler", metavar="ADDRESS",
                     help="Dask scheduler address, e.g. tcp://host:8786 "
                          "(instead of local processes; extra distributed)")
+    ap.add_argument("--like", metavar="OTHER",
+                    help="the radii and moduli of the converged runs of "
+                         "the run store OTHER (same scene up to the "
+                         "resolution), instead of the sampling")
+    ap.add_argument("--min-step", type=float, metavar="X",
+                    help="smallest continuation step, relative change of "
+                         "E (default 0.002)")
     for flag, what in (
             ("--retry-failed", "run not-converged runs again"),
             ("--contour", "store the contours (about 64 kB per run)"),
@@ -56,14 +70,23 @@ def run(args: argparse.Namespace) -> int:
     from ..solver import campaign, sampling
     try:
         scene = scene_from_args(args)
-        radii = sampling.sample_radii(args.radii, args.r_min, args.r_max)
-        emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
-                                          args.e_max)
+        if args.like:
+            emoduli = campaign.moduli_reached(args.like, scene)
+            radii = list(emoduli)
+        else:
+            radii = sampling.sample_radii(args.radii, args.r_min,
+                                          args.r_max)
+            emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
+                                              args.e_max)
+        if args.min_step is not None and not 0 < args.min_step < 1:
+            raise ValueError(f"--min-step must lie in (0, 1), got "
+                             f"{args.min_step}")
         summary = campaign.run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,
-            retry_failed=args.retry_failed, contour=args.contour)
-    except (ValueError, ImportError) as exc:
+            retry_failed=args.retry_failed, contour=args.contour,
+            min_step=args.min_step)
+    except (ValueError, ImportError, OSError) as exc:
         print(f"ERROR: {exc}", file=sys.stderr)
         return 1
     for error in summary.errors:
