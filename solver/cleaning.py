@@ -5,23 +5,36 @@ with a deformation at or below :data:`DEFORM_MIN` (5e-4, where the
 observables are dominated by discretisation error) are dropped, and
 outliers are found by polynomial regression with RANSAC.
 
+The curve of a radius (``fit``):
+
+- ``"emodulus"`` (default): ``log E`` is a polynomial of degree
+  `degree` (3) in ``log D``. At the soft end of a radius D(E) steepens
+  towards a fold of the steady branch (local slope d ln D / d ln E from
+  -2 down to -5, docs/solver.md), which a cubic in log E cannot follow;
+  E(D) stays smooth there. The residual is the table's own error, in E;
+- ``"deform"``: ``log D`` is a polynomial in ``log E`` (the form of the
+  published cleaning; it removes valid runs at a steep soft end: r =
+  4.33 um, E = 0.507 kPa of HE-2D-NGS-26's store, 13.4 % "off", is
+  within 0.84 % in E of the other curve).
+
 The model (``model``):
 
-- ``"per-radius"`` (default): for each radius, ``log D`` is a
-  polynomial of degree `degree` (3) in ``log E`` (D falls like E^-2 at
-  small deformation and flattens at large ones: smooth in log-log);
-- ``"global"``: ``log D`` is a polynomial of total degree `degree` in
-  ``(log E, log r)`` over the whole table (for sparse radii).
+- ``"per-radius"`` (default): one curve per radius;
+- ``"global"``: a polynomial of total degree `degree` in the curve's
+  variable and ``log r`` over the whole table (for sparse radii).
 
-A run is an outlier when its deformation differs from the RANSAC fit by
-more than ``threshold`` relative (default 5 %) and `atol` absolute
-(default 1e-4): ``|D - D_fit| > max(threshold * D_fit, atol)``. The
-converged runs differ from a smooth curve by the discretisation error
-(0.25-0.5 % per remeshing, see docs/solver.md); a run that converged to
-a wrong state, or was spoilt by a failed remeshing, lies further off.
-RANSAC (implemented here in NumPy, deterministic for a given seed)
-fits exact polynomials through random minimal subsets, keeps the one
-with the most inliers and refits on them by least squares.
+A run is an outlier when the fitted variable differs from the RANSAC
+fit by more than ``threshold`` relative (default 2.5 % in E, or 5 % in
+D with ``fit="deform"``; the same run at the small-deformation slope
+E ~ D^-1/2) or, at small deformation, by more than an absolute
+deformation `atol` (default 1e-4; in E through that slope:
+``|ln E - ln E_fit| > max(threshold, atol / (2 D))``). The converged
+runs differ from a smooth curve by the discretisation error (0.25-0.5 %
+per remeshing, see docs/solver.md); a run that converged to a wrong
+state, or was spoilt by a failed remeshing, lies further off. RANSAC
+(implemented here in NumPy, deterministic for a given seed) fits exact
+polynomials through random minimal subsets, keeps the one with the most
+inliers and refits on them by least squares.
 """
 from __future__ import annotations
 
@@ -35,13 +48,14 @@ import pandas as pd
 #: Runs with a deformation at or below this are dropped [-]
 DEFORM_MIN = 5e-4
 
-#: Default relative outlier threshold on the deformation [-]
-THRESHOLD = 0.05
+#: Default relative outlier threshold of each curve (``fit``) [-]
+THRESHOLD = {"emodulus": 0.025, "deform": 0.05}
 
 #: Default absolute outlier threshold on the deformation [-]
 ATOL = 1e-4
 
 CleaningModel = Literal["per-radius", "global"]
+CleaningFit = Literal["emodulus", "deform"]
 
 
 @dataclass
@@ -52,9 +66,9 @@ class CleaningReport:
     ----------
     removed
         One row per removed run, indexed like the input: ``radius``
-        [µm], ``emodulus`` [kPa], ``deform``, ``fit`` (the model's
-        deformation, NaN for small ones), ``residual`` (``D/D_fit - 1``)
-        and ``reason``
+        [µm], ``emodulus`` [kPa], ``deform``, ``fit`` (the curve's
+        value of the fitted variable, E or D, NaN for small
+        deformations), ``residual`` (value / fit - 1) and ``reason``
     checked
         Number of runs the outlier model judged
     unchecked
@@ -78,8 +92,9 @@ class CleaningReport:
     def describe(self) -> str:
         """The report as text, one line per removed run"""
         s = self.summary()
-        lines = [f"cleaning ({s['model']}, degree {s['degree']}, threshold "
-                 f"{s['threshold']:.1%} / {s['atol']:g}): removed "
+        var = "log E(log D)" if s["fit"] == "emodulus" else "log D(log E)"
+        lines = [f"cleaning ({s['model']} {var}, degree {s['degree']}, "
+                 f"threshold {s['threshold']:.1%} / {s['atol']:g}): removed "
                  f"{s['removed_small_deformation']} runs with D <= "
                  f"{s['deform_min']:g} and {s['removed_outliers']} outliers "
                  f"of {s['checked']} checked"
@@ -148,23 +163,24 @@ def ransac_polyfit(design: npt.NDArray, y: npt.NDArray,
     return coef, inliers
 
 
-def _design(log_e: npt.NDArray, log_r: npt.NDArray | None, degree: int
+def _design(x: npt.NDArray, log_r: npt.NDArray | None, degree: int
             ) -> npt.NDArray:
-    """Monomials of total degree <= `degree` in log E (and log r)"""
+    """Monomials of total degree <= `degree` in x (and log r)"""
     cols = []
     for i in range(degree + 1):
         if log_r is None:
-            cols.append(log_e**i)
+            cols.append(x**i)
             continue
         for j in range(degree + 1 - i):
-            cols.append(log_e**i * log_r**j)
+            cols.append(x**i * log_r**j)
     return np.column_stack(cols)
 
 
 def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
-               degree: int = 3, threshold: float = THRESHOLD,
+               degree: int = 3, threshold: float | None = None,
                atol: float = ATOL, deform_min: float = DEFORM_MIN,
-               seed: int = 0, trials: int = 300
+               seed: int = 0, trials: int = 300,
+               fit: CleaningFit = "emodulus"
                ) -> tuple[pd.DataFrame, CleaningReport]:
     """Drop small deformations and outliers from converged runs
 
@@ -178,7 +194,8 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
     degree
         Degree of the polynomial
     threshold
-        Relative outlier threshold on the deformation [-]
+        Relative outlier threshold on the fitted variable [-] (default
+        :data:`THRESHOLD` of `fit`)
     atol
         Absolute outlier threshold on the deformation [-]
     deform_min
@@ -187,6 +204,9 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
         Seed of RANSAC's random subsets
     trials
         RANSAC subsets per fit
+    fit
+        The curve: "emodulus" (log E in log D) or "deform" (log D in
+        log E), see the module docstring
 
     Returns
     -------
@@ -197,49 +217,63 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
     """
     if model not in ("per-radius", "global"):
         raise ValueError(f"Unknown cleaning model {model!r}!")
-    settings = {"model": model, "degree": int(degree),
-                "threshold": float(threshold), "atol": float(atol),
+    if fit not in THRESHOLD:
+        raise ValueError(f"Unknown cleaning fit {fit!r} (use one of "
+                         f"{sorted(THRESHOLD)})!")
+    threshold = THRESHOLD[fit] if threshold is None else float(threshold)
+    settings = {"model": model, "fit": fit, "degree": int(degree),
+                "threshold": threshold, "atol": float(atol),
                 "deform_min": float(deform_min), "seed": int(seed),
                 "trials": int(trials)}
     deform = runs["deform"].to_numpy(dtype=float)
     small = ~(np.isfinite(deform) & (deform > deform_min))
-    fit = pd.Series(np.nan, index=runs.index)
     keep = runs[~small]
+    # tolerance of each run in the log of the fitted variable
+    tol = pd.Series(np.nan, index=runs.index)
+    d_keep = keep["deform"].to_numpy(dtype=float)
+    tol[keep.index] = np.maximum(
+        threshold, atol / d_keep / (2 if fit == "emodulus" else 1))
+    curve = pd.Series(np.nan, index=runs.index)
     rng = np.random.default_rng(seed)
-
-    def is_inlier(y, y_fit):
-        with np.errstate(over="ignore"):  # wild minimal subsets
-            d, d_fit = np.exp(y), np.exp(y_fit)
-        return np.abs(d - d_fit) <= np.maximum(threshold * d_fit, atol)
-
     groups = ([keep] if model == "global" else
               [grp for _, grp in keep.groupby(keep["radius"].round(9))])
+    argument = "deform" if fit == "emodulus" else "emodulus"
     checked = unchecked = 0
     for grp in groups:
-        log_e = np.log(grp["emodulus"].to_numpy(dtype=float))
+        x = np.log(grp[argument].to_numpy(dtype=float))
         log_r = (np.log(grp["radius"].to_numpy(dtype=float))
                  if model == "global" else None)
-        design = _design(log_e - log_e.mean() if len(log_e) else log_e,
+        design = _design(x - x.mean() if len(x) else x,
                          None if log_r is None else log_r - log_r.mean(),
                          degree)
         if len(grp) < design.shape[1] + 2:
             unchecked += len(grp)
             continue
-        y = np.log(grp["deform"].to_numpy(dtype=float))
+        y = np.log(grp[fit].to_numpy(dtype=float))
+        rel = tol[grp.index].to_numpy()
+
+        def is_inlier(y, y_fit, rel=rel):
+            with np.errstate(over="ignore"):  # wild minimal subsets
+                v, v_fit = np.exp(y), np.exp(y_fit)
+            return np.abs(v - v_fit) <= rel * v_fit
+
         coef, _ = ransac_polyfit(design, y, is_inlier, trials=trials,
                                  rng=rng)
-        fit[grp.index] = np.exp(design @ coef)
+        curve[grp.index] = np.exp(design @ coef)
         checked += len(grp)
-    d_fit = fit.to_numpy()
-    outlier = ~small & np.isfinite(d_fit) & ~np.isnan(deform) \
-        & (np.abs(deform - d_fit) > np.maximum(threshold * d_fit, atol))
+    value = runs[fit].to_numpy(dtype=float)
+    v_fit = curve.to_numpy()
+    outlier = ~small & np.isfinite(v_fit) & ~np.isnan(value) \
+        & (np.abs(value - v_fit) > tol.to_numpy() * v_fit)
     removed = runs.loc[small | outlier, ["radius", "emodulus", "deform"]
                        ].copy()
-    removed["fit"] = d_fit[small | outlier]
-    removed["residual"] = removed["deform"] / removed["fit"] - 1
+    removed["fit"] = v_fit[small | outlier]
+    removed["residual"] = value[small | outlier] / removed["fit"] - 1
+    name = "E" if fit == "emodulus" else "D"
     removed["reason"] = np.where(
         small[small | outlier], f"small deformation (D <= {deform_min:g})",
-        [f"outlier: {abs(r):.1%} off the fit" for r in removed["residual"]])
+        [f"outlier: {abs(r):.1%} off the fit in {name}"
+         for r in removed["residual"]])
     report = CleaningReport(removed=removed, checked=checked,
                             unchecked=unchecked, settings=settings)
     return runs[~(small | outlier)], report

@@ -20,8 +20,9 @@ def add_parser(subparsers) -> None:
     ap.add_argument("-o", "--output", metavar="FILE",
                     help="HDF5 table (default lut_data/<identifier>.h5)")
     ap.add_argument("--threshold", type=float, metavar="REL",
-                    help="relative outlier threshold on the deformation "
-                         "(default 0.05)")
+                    help="relative outlier threshold on E, whose curve "
+                         "log E(log D) per radius RANSAC fits (default "
+                         "0.025)")
     ap.add_argument("--min-runs", type=int, metavar="N",
                     help="fewest valid runs to build from (default 20)")
     ap.add_argument("--densify", type=int, metavar="N",
