@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import datetime
 import json
+import math
 import os
 import pathlib
 import re
@@ -166,8 +167,32 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
                       & (support["deform"] > 0)]
     runs = pd.concat([cleaned, support]).loc[:, list(RECORD_COLUMNS)]
     records = densify_records(runs.astype(float), factor)
-    records = records[records["deform"] > report.settings["deform_min"]]
+    limit = report.settings["deform_min"]
+    edge = _at_deform(records, limit) if factor > 1 else records[:0]
+    records = pd.concat([records[records["deform"] > limit], edge])
     return records.reset_index(drop=True)
+
+
+def _at_deform(records: pd.DataFrame, deform: float) -> pd.DataFrame:
+    """Records where each radius's D crosses `deform`, interpolated
+    between its two records on either side (log D and log E linear, the
+    other columns linear): the table's stiff edge on the line D =
+    `deform` instead of the first record above it"""
+    rows = []
+    for _, grp in records.groupby("radius", sort=True):
+        grp = grp.sort_values("emodulus")
+        d = grp["deform"].to_numpy(dtype=float)
+        cross = np.flatnonzero((d[:-1] > deform) & (d[1:] <= deform))
+        for i in cross:
+            t = math.log(deform / d[i]) / math.log(d[i + 1] / d[i])
+            a, b = grp.iloc[i], grp.iloc[i + 1]
+            row = a + t * (b - a)
+            row["emodulus"] = a["emodulus"] * (b["emodulus"]
+                                               / a["emodulus"])**t
+            row["deform"] = deform
+            row["radius"] = a["radius"]
+            rows.append(row)
+    return pd.DataFrame(rows, columns=records.columns)
 
 
 def build_table(store_path: str | os.PathLike,

@@ -668,6 +668,15 @@ def test_build_table_round_trip(tmp_path):
     np.testing.assert_allclose(
         rec["deform"], deform_of(rec["emodulus"], rec["radius"]), rtol=0.01)
     assert "interpolated between the" in dense.provenance["densify"]
+    # the stiff edge on the line D = 5e-4: one record on each dense
+    # radius whose runs cross it, none below (the fake law's E there
+    # within 1 % in D, above)
+    edge = rec[rec["deform"] == 5e-4]
+    assert rec["deform"].min() == 5e-4 and edge["radius"].is_unique
+    crossing = [r for r in RADII
+                if deform_of(30.0, r) < 5e-4 < deform_of(0.3, r)]
+    assert len(crossing) >= 2 and all(
+        np.isclose(edge["radius"], r).sum() == 1 for r in crossing)
 
 
 def test_build_table_refuses(tmp_path):
