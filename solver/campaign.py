@@ -82,7 +82,7 @@ import uuid
 
 import numpy as np
 
-from .run import SOFTEST_REASON
+from .run import SOFTEST_REASON, checked_min_step
 from .scene import Scene
 from .store import (append_runs, family_key, read_runs, run_key, run_record,
                     scene_from_dict)
@@ -463,6 +463,8 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         the errors of failed tasks
     """
     t0 = time.perf_counter()
+    if min_step is not None:  # a bad one fails here, not in the workers
+        checked_min_step(min_step)
     for radius in radii:  # a cell that does not fit fails here
         scene.with_(radius=float(radius))
     store_path = pathlib.Path(store_path)

@@ -163,6 +163,21 @@ def simulate(scene: Scene, num_threads: int = 1) -> RunResult:
     return last
 
 
+def checked_min_step(min_step: float | None) -> float:
+    """The continuation's smallest step (None: :data:`MIN_STEP`)
+
+    Raises
+    ------
+    ValueError
+        Unless 0 < `min_step` < MAX_STEP_RATIO - 1
+    """
+    min_step = MIN_STEP if min_step is None else float(min_step)
+    if not 0 < min_step < MAX_STEP_RATIO - 1:
+        raise ValueError(f"min_step must lie in (0, {MAX_STEP_RATIO - 1:g}),"
+                         f" got {min_step}")
+    return min_step
+
+
 def continuation(scene: Scene, emoduli, num_threads: int = 1,
                  min_step: float | None = None) -> Iterator[RunResult]:
     """Steady states of the cell of `scene` at several Young's moduli
@@ -201,10 +216,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1,
     targets = sorted({float(e) for e in emoduli}, reverse=True)
     if not targets or min(targets) <= 0:
         raise ValueError(f"Young's moduli must be positive, got {emoduli}")
-    min_step = MIN_STEP if min_step is None else float(min_step)
-    if not 0 < min_step < MAX_STEP_RATIO - 1:
-        raise ValueError(f"min_step must lie in (0, {MAX_STEP_RATIO - 1:g}),"
-                         f" got {min_step}")
+    min_step = checked_min_step(min_step)
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()

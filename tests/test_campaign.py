@@ -750,7 +750,7 @@ def test_cli_campaign_and_build_table(tmp_path, monkeypatch, capsys):
     assert seen["scene"].resolution == "medium"
     assert seen["emoduli"] == campaign_mod.moduli_reached(store,
                                                           seen["scene"])
-    for bad, error in ((["--min-step", "1.5"], "--min-step must lie"),
+    for bad, error in ((["--min-step", "1.5"], "min_step must lie"),
                        (["--like", str(tmp_path / "none.h5")],
                         "no converged run")):
         assert cli.main(["campaign", str(tmp_path / "m2.h5"),

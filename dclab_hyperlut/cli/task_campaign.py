@@ -78,9 +78,6 @@ def run(args: argparse.Namespace) -> int:
                                           args.r_max)
             emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
                                               args.e_max)
-        if args.min_step is not None and not 0 < args.min_step < 1:
-            raise ValueError(f"--min-step must lie in (0, 1), got "
-                             f"{args.min_step}")
         summary = campaign.run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,
