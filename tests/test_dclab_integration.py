@@ -190,8 +190,8 @@ def test_regenerated_table_in_dclab_against_he_2d_fem_22():
     Independent reference: the records of dclab's HE-2D-FEM-22, each a
     COMSOL run of the same scene. Looked up in ours by dclab in the
     table's reference conditions (no pixelation correction, scaling the
-    identity), every 4th record with D > 5e-4: 98 % of them inside
-    ours, median |E/E_ref - 1| 0.26 %, 95th percentile 1.3 % (all
+    identity), every 4th record with D > 5e-4: 99.5 % of them inside
+    ours, median |E/E_ref - 1| 0.27 %, 95th percentile 0.84 % (all
     records: the same,
     ``benchmarks/table_vs_reference.py``; the issue asks for 1 % and
     3 %). And ds["emodulus"] with our table equals our plugin's lookup.
