@@ -28,7 +28,7 @@ fit by more than ``threshold`` relative (default 2.5 % in E, or 5 % in
 D with ``fit="deform"``; the same run at the small-deformation slope
 E ~ D^-1/2) or, at small deformation, by more than an absolute
 deformation `atol` (default 1e-4; in E through that slope:
-``|ln E - ln E_fit| > max(threshold, atol / (2 D))``). The converged
+``|E - E_fit| > max(threshold, atol / (2 D)) * E_fit``). The converged
 runs differ from a smooth curve by the discretisation error (0.25-0.5 %
 per remeshing, see docs/solver.md); a run that converged to a wrong
 state, or was spoilt by a failed remeshing, lies further off. RANSAC
@@ -176,6 +176,12 @@ def _design(x: npt.NDArray, log_r: npt.NDArray | None, degree: int
     return np.column_stack(cols)
 
 
+def _agrees(value: npt.NDArray, fit: npt.NDArray, rel: npt.NDArray
+            ) -> npt.NDArray:
+    """Whether each value lies within its relative tolerance of the fit"""
+    return np.abs(value - fit) <= rel * fit
+
+
 def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
                degree: int = 3, threshold: float | None = None,
                atol: float = ATOL, deform_min: float = DEFORM_MIN,
@@ -228,7 +234,7 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
     deform = runs["deform"].to_numpy(dtype=float)
     small = ~(np.isfinite(deform) & (deform > deform_min))
     keep = runs[~small]
-    # tolerance of each run in the log of the fitted variable
+    # relative tolerance of each run on the fitted variable
     tol = pd.Series(np.nan, index=runs.index)
     d_keep = keep["deform"].to_numpy(dtype=float)
     tol[keep.index] = np.maximum(
@@ -254,8 +260,7 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
 
         def is_inlier(y, y_fit, rel=rel):
             with np.errstate(over="ignore"):  # wild minimal subsets
-                v, v_fit = np.exp(y), np.exp(y_fit)
-            return np.abs(v - v_fit) <= rel * v_fit
+                return _agrees(np.exp(y), np.exp(y_fit), rel)
 
         coef, _ = ransac_polyfit(design, y, is_inlier, trials=trials,
                                  rng=rng)
@@ -264,7 +269,7 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
     value = runs[fit].to_numpy(dtype=float)
     v_fit = curve.to_numpy()
     outlier = ~small & np.isfinite(v_fit) & ~np.isnan(value) \
-        & (np.abs(value - v_fit) > tol.to_numpy() * v_fit)
+        & ~_agrees(value, v_fit, tol.to_numpy())
     removed = runs.loc[small | outlier, ["radius", "emodulus", "deform"]
                        ].copy()
     removed["fit"] = v_fit[small | outlier]
