@@ -7,6 +7,9 @@ the difference in D makes in a table, through the local slope
 d ln D / d ln E of the finer store's runs of that radius (central
 differences in log E). Printed per band of D: runs, median and 95th
 percentile of |.| for D, area and E, and the signed median of D.
+Then, per radius, the cost and reach of each store: the runs' own
+seconds (all runs, converged or not, as stored), the converged runs and
+the softest modulus converged.
 
 Usage::
 
@@ -77,6 +80,39 @@ def main() -> None:
         print(f"| {lo:g}-{hi:g} | {len(sel)} | {dd.median():+.2%}, "
               f"{dd.abs().quantile(0.95):.2%} | {da.quantile(0.95):.3%} | "
               f"{de.median():.2%}, {de.quantile(0.95):.2%} |")
+    print_cost(args.store, args.finer)
+
+
+def print_cost(*paths: str) -> None:
+    """Per radius and store: runs' seconds, converged runs, softest E"""
+    per = []
+    for path in paths:
+        runs = read_runs(path)
+        runs["r"] = runs["radius"].astype(float).round(3)
+        ok = runs["converged"].astype(bool)
+        per.append(pd.DataFrame({
+            "s": runs.groupby("r")["seconds"].sum(),
+            "runs": runs.groupby("r").size(),
+            "ok": ok.groupby(runs["r"]).sum(),
+            "softest": runs[ok].groupby("r")["emodulus"].min()}))
+    print("\n| r [um] | " + " | ".join(
+        f"store {k + 1}: s, converged / runs, softest E [kPa]"
+        for k in range(len(paths))) + " |")
+    print("|---|" + "---|" * len(paths))
+    radii = sorted(set().union(*(p.index for p in per)))
+    for r in radii:
+        cells = []
+        for p in per:
+            if r in p.index:
+                row = p.loc[r]
+                cells.append(f"{row['s']:.0f}, {row['ok']:.0f} / "
+                             f"{row['runs']:.0f}, {row['softest']:.3f}")
+            else:
+                cells.append("-")
+        print(f"| {r} | " + " | ".join(cells) + " |")
+    print("| all | " + " | ".join(f"{p['s'].sum():.0f}, {p['ok'].sum():.0f}"
+                                   f" / {p['runs'].sum():.0f}"
+                                   for p in per) + " |")
 
 
 if __name__ == "__main__":
