@@ -42,6 +42,15 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
     raise RuntimeError(f"None of the sparse solvers {preferred} works")
 
 
+#: Newton's method keeps its last Jacobian for a step (a chord step: a
+#: back substitution and a residual, about a tenth of a Newton step at
+#: the medium preset, whose Jacobian's assembly takes 0.8-1.2 s of a
+#: 1.1-1.5 s step) when that step reduces the residual by at least this
+#: factor; otherwise the step is undone and a new Jacobian assembled. 0:
+#: Newton's method throughout
+CHORD_CONTRACTION = 0.25
+
+
 class SolverError(RuntimeError):
     """The steady state was not found (see the message for why)"""
 
@@ -52,6 +61,8 @@ class NewtonReport:
     iterations: int
     residual: float
     reason: str = ""
+    #: steps with an earlier Jacobian (see :data:`CHORD_CONTRACTION`)
+    chord_steps: int = 0
 
 
 def flow_units(scene: Scene) -> dict:
@@ -152,25 +163,57 @@ class SteadyFSI:
             return ng.Norm(res)
 
         tau, r_prev = float(pseudo_time), None
-        for it in range(1, maxit + 1):
-            rnorm = residual()
+        chord = None  # solve with the last factorised Jacobian
+        saved = vec.CreateVector()
+        chords = 0
+        rnorm = None
+        it = 0  # Jacobians assembled (Newton steps)
+        while True:
+            if rnorm is None:
+                rnorm = residual()
             if tau and r_prev is not None:
                 tau *= rnorm / r_prev
             r_prev = rnorm
             if r0 is None:
                 r0 = max(rnorm, 1e-300)
             elif rnorm < rtol * r0:
-                return NewtonReport(True, it - 1, rnorm / r0)
-            elif patience is not None and it > patience and rnorm > 1e-3 * r0:
-                return NewtonReport(False, it - 1, rnorm / r0,
+                return NewtonReport(True, it, rnorm / r0, chord_steps=chords)
+            elif (patience is not None and it >= patience
+                  and rnorm > 1e-3 * r0):
+                return NewtonReport(False, it, rnorm / r0,
                                     f"Newton too slow (residual "
-                                    f"{rnorm / r0:.1e} after {it - 1} steps)")
+                                    f"{rnorm / r0:.1e} after {it} steps)",
+                                    chord_steps=chords)
+            if chord is not None and not tau:
+                # a step with the last Jacobian, kept if it contracts the
+                # residual fast (it costs a back substitution and a
+                # residual, a tenth of a Newton step)
+                saved.data = res
+                chord(res, du)
+                vec.data -= du
+                trial = residual()
+                if (math.isfinite(trial) and trial < CHORD_CONTRACTION * rnorm
+                        and self.min_jacobian() > 0):
+                    chords += 1
+                    rnorm = trial
+                    step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
+                    if step < tol:
+                        return NewtonReport(True, it, rnorm / r0,
+                                            chord_steps=chords)
+                    continue
+                vec.data += du
+                res.data = saved
+                chord = None
+            if it >= maxit:
+                break
+            it += 1
             self._pseudo_time.Set(tau)
             try:
                 self.a.AssembleLinearization(vec)
             finally:
                 self._pseudo_time.Set(0.0)
-            self._solve_linearization(free, res, du)
+            chord = self._factorised(free)
+            chord(res, du)
             vec.data -= du
             # backtracking: halve the step while the residual explodes or
             # the fluid mesh inverts (the barrier is infinite only at the
@@ -187,37 +230,53 @@ class SteadyFSI:
             step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("  Newton %d: residual %.3e, step %.3e, "
-                             "damping %g, pseudo time %.2e, min J %.3f", it,
-                             rnorm / r0, step, lam, tau, self.min_jacobian())
+                             "damping %g, pseudo time %.2e, min J %.3f, "
+                             "chord steps %d", it, rnorm / r0, step, lam,
+                             tau, self.min_jacobian(), chords)
             if not math.isfinite(step):
-                return NewtonReport(False, it, float("nan"), "NaN in Newton")
+                return NewtonReport(False, it, float("nan"), "NaN in Newton",
+                                    chord_steps=chords)
             if it > 3 and rnorm > 1e3 * r0:
-                return NewtonReport(False, it, rnorm / r0, "Newton diverges")
+                return NewtonReport(False, it, rnorm / r0, "Newton diverges",
+                                    chord_steps=chords)
             if step < tol:
-                return NewtonReport(True, it, residual() / r0)
+                return NewtonReport(True, it, residual() / r0,
+                                    chord_steps=chords)
+            rnorm = None  # the residual at the accepted point, anew
         last = residual() / r0
         if last < rtol:
-            return NewtonReport(True, maxit, last)
+            return NewtonReport(True, maxit, last, chord_steps=chords)
         return NewtonReport(False, maxit, last,
-                            f"no convergence in {maxit} Newton steps")
+                            f"no convergence in {maxit} Newton steps",
+                            chord_steps=chords)
 
-    def _solve_linearization(self, free, res, du) -> None:
-        """du = J^-1 res on the free dofs (res: residual, zero elsewhere)"""
+    def _factorised(self, free):
+        """The solve ``du = J^-1 res`` on the free dofs with the Jacobian
+        just assembled (res: residual, zero elsewhere), as a function of
+        (res, du) that can be called again until the next assembly"""
         ng = self.ng
         if not self.condensed:
             inv = sparse_inverse(self.a.mat, free, self.inverses)
-            du.data = inv * res
-            return
+
+            def solve(res, du):
+                du.data = inv * res
+            return solve
         coupling = ng.BitArray(self.X.FreeDofs(coupling=True))
         coupling &= free
         inv = sparse_inverse(self.a.mat, coupling, self.inverses)
-        rhs = res.CreateVector()
-        rhs.data = res
-        rhs.data += self.a.harmonic_extension_trans * rhs
-        du.data = inv * rhs
-        du.data += self.a.harmonic_extension * du
-        du.data += self.a.inner_solve * rhs
-        du.data = ng.Projector(free, True) * du
+        ext, ext_t = self.a.harmonic_extension, self.a.harmonic_extension_trans
+        inner = self.a.inner_solve
+        proj = ng.Projector(free, True)
+        rhs = self.gf.vec.CreateVector()
+
+        def solve(res, du):
+            rhs.data = res
+            rhs.data += ext_t * rhs
+            du.data = inv * rhs
+            du.data += ext * du
+            du.data += inner * rhs
+            du.data = proj * du
+        return solve
 
     def flow_dofs(self):
         """Free degrees of freedom of the flow (u, p) alone"""

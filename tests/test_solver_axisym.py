@@ -112,6 +112,31 @@ def test_pseudo_transient_newton_keeps_the_steady_state():
     assert model._pseudo_time.Get() == 0.0
 
 
+def test_chord_steps_keep_the_steady_state(monkeypatch):
+    """Steps with an earlier Jacobian (steady.CHORD_CONTRACTION) reach
+    Newton's state from the same start with fewer Jacobians (r = 6 um,
+    from 5 kPa to 3.5 and to 2.5 kPa)"""
+    from dclab_hyperlut.solver import steady
+    model = continued_model(Scene(radius=6.0, resolution="coarse"),
+                            [200, 20, 5])
+    start = model.gf.vec.FV().NumPy().copy()
+    for emod in (3.5, 2.5):
+        model.gf.vec.FV().NumPy()[:] = start
+        model.set_emodulus(emod)
+        monkeypatch.setattr(steady, "CHORD_CONTRACTION", 0.0)
+        plain = model.newton(maxit=15)
+        d_plain = solver_run.measure(model).deform
+        model.gf.vec.FV().NumPy()[:] = start
+        monkeypatch.setattr(steady, "CHORD_CONTRACTION", 0.25)
+        chord = model.newton(maxit=15)
+        d_chord = solver_run.measure(model).deform
+        assert plain.converged and chord.converged
+        assert plain.chord_steps == 0 and chord.chord_steps > 0
+        # measured at 2.5 kPa: 4 Jacobians; 1 and 7 chord steps
+        assert chord.iterations < plain.iterations
+        assert d_chord == pytest.approx(d_plain, rel=1e-8)
+
+
 def test_one_remeshing_keeps_the_solution():
     """The same state on a fresh mesh of the current configuration"""
     from dclab_hyperlut.solver.remesh import remesh
@@ -142,15 +167,19 @@ def test_fluid_remeshing_carries_the_cell_exactly():
     for _ in range(2):
         new = remesh_fluid(model)
         rep = new.newton(maxit=20)
-        # measured: 4 Newton steps; D -1.5e-5 (the scattered reference
-        # map of the full remeshing: -2.5e-3), area +4e-6, volume -2e-6
+        # measured (session 10) on 8 fluid meshes: netgen's mesh changes
+        # with the state at the 1e-10 level (Newton with and without
+        # chord steps), and with it the fluid's discretisation: D -1.5e-5
+        # to -2.3e-4 (the scattered reference map of the full remeshing:
+        # -2.5e-3), area +3.9e-6 to +3.0e-5, volume -1.7e-6, speed
+        # -7e-6 to +2.6e-5; 4 Newton steps (1 and 5 chord steps)
         assert rep.converged and rep.iterations <= 6
         assert new.min_jacobian() > 0.9  # the fresh fluid mesh
         after = solver_run.measure(new)
-        assert after.deform == pytest.approx(before.deform, rel=2e-4)
-        assert after.area_um == pytest.approx(before.area_um, rel=2e-5)
+        assert after.deform == pytest.approx(before.deform, rel=5e-4)
+        assert after.area_um == pytest.approx(before.area_um, rel=6e-5)
         assert after.volume == pytest.approx(before.volume, rel=2e-5)
-        assert new.speed() == pytest.approx(model.speed(), rel=5e-5)
+        assert new.speed() == pytest.approx(model.speed(), rel=6e-5)
         model = new
 
 

@@ -1,0 +1,79 @@
+"""Newton's method with and without chord steps, one continuation each
+
+The same continuation (``run.continuation``) with
+``steady.CHORD_CONTRACTION`` at 0 (Newton's method: a Jacobian per
+step) and at its default (a step with the last Jacobian is kept when it
+contracts the residual by that factor), alternated in one process,
+``--repeat`` times each: wall seconds (median), the largest relative
+difference in D and in the area between the two, and the stall reached.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/newton_chord.py \\
+        --radius 7.82 --resolution coarse --emoduli 30 5 2 1.5 1.2 1.1
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from dclab_hyperlut.solver import Scene, continuation
+from dclab_hyperlut.solver import steady
+
+
+def run(scene: Scene, emoduli, contraction: float):
+    steady.CHORD_CONTRACTION = contraction
+    t0 = time.perf_counter()
+    res = list(continuation(scene, emoduli))
+    return time.perf_counter() - t0, res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--radius", type=float, default=7.82)
+    ap.add_argument("--resolution", default="coarse",
+                    choices=["coarse", "medium", "fine"])
+    ap.add_argument("--emoduli", type=float, nargs="+",
+                    default=[30, 5, 2, 1.5, 1.2, 1.1])
+    ap.add_argument("--repeat", type=int, default=2)
+    args = ap.parse_args()
+    scene = Scene(radius=args.radius, resolution=args.resolution)
+    default = steady.CHORD_CONTRACTION
+    seconds = {0.0: [], default: []}
+    results = {}
+    for _ in range(args.repeat):
+        for c in seconds:
+            s, results[c] = run(scene, args.emoduli, c)
+            seconds[c].append(s)
+    steady.CHORD_CONTRACTION = default
+    newton, chord = results[0.0], results[default]
+    both = [(a, b) for a, b in zip(newton, chord)
+            if a.converged and b.converged]
+    d = max((abs(b.deform / a.deform - 1) for a, b in both), default=np.nan)
+    area = max((abs(b.area_um / a.area_um - 1) for a, b in both),
+               default=np.nan)
+    print(f"r = {args.radius} um, {args.resolution}, moduli {args.emoduli}")
+    print("| Newton | converged | softest E reached [kPa] | continuation "
+          "steps | remeshings | s (median of "
+          f"{args.repeat}) |")
+    print("|---|---|---|---|---|---|")
+    for c, label in ((0.0, "a Jacobian per step"),
+                     (default, f"chord steps ({default})")):
+        res = results[c]
+        ok = [r for r in res if r.converged]
+        print(f"| {label} | {len(ok)} of {len(res)} | "
+              f"{min(r.scene['emodulus'] for r in ok) if ok else np.nan} | "
+              f"{res[-1].continuation_steps} | {res[-1].remeshings} | "
+              f"{statistics.median(seconds[c]):.1f} |")
+    ratio = statistics.median(seconds[default]) / statistics.median(
+        seconds[0.0])
+    print(f"\ntime ratio chord / Newton: {ratio:.2f}; largest difference "
+          f"on {len(both)} moduli converged in both: D {d:.1e}, "
+          f"area {area:.1e}")
+
+
+if __name__ == "__main__":
+    main()
