@@ -33,6 +33,8 @@ def run(scene: Scene, emoduli, contraction: float):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--geometry", default="cylinder",
+                    choices=["cylinder", "square"])
     ap.add_argument("--radius", type=float, default=7.82)
     ap.add_argument("--resolution", default="coarse",
                     choices=["coarse", "medium", "fine"])
@@ -40,7 +42,8 @@ def main() -> None:
                     default=[30, 5, 2, 1.5, 1.2, 1.1])
     ap.add_argument("--repeat", type=int, default=2)
     args = ap.parse_args()
-    scene = Scene(radius=args.radius, resolution=args.resolution)
+    scene = Scene(geometry=args.geometry, radius=args.radius,
+                  resolution=args.resolution)
     default = steady.CHORD_CONTRACTION
     seconds = {0.0: [], default: []}
     results = {}
@@ -55,7 +58,8 @@ def main() -> None:
     d = max((abs(b.deform / a.deform - 1) for a, b in both), default=np.nan)
     area = max((abs(b.area_um / a.area_um - 1) for a, b in both),
                default=np.nan)
-    print(f"r = {args.radius} um, {args.resolution}, moduli {args.emoduli}")
+    print(f"{args.geometry}, r = {args.radius} um, {args.resolution}, "
+          f"moduli {args.emoduli}")
     print("| Newton | converged | softest E reached [kPa] | continuation "
           "steps | remeshings | s (median of "
           f"{args.repeat}) |")
