@@ -2,8 +2,9 @@
 
 The same continuation (``run.continuation``) with
 ``steady.CHORD_CONTRACTION`` at 0 (Newton's method: a Jacobian per
-step) and at its default (a step with the last Jacobian is kept when it
-contracts the residual by that factor), alternated in one process,
+step, the default) and at ``--contraction`` (a step with the last
+Jacobian is kept when it contracts the residual by that factor),
+alternated in one process,
 ``--repeat`` times each: wall seconds (median), the largest relative
 difference in D and in the area between the two, and the stall reached.
 
@@ -41,17 +42,19 @@ def main() -> None:
     ap.add_argument("--emoduli", type=float, nargs="+",
                     default=[30, 5, 2, 1.5, 1.2, 1.1])
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--contraction", type=float, default=0.25)
     args = ap.parse_args()
     scene = Scene(geometry=args.geometry, radius=args.radius,
                   resolution=args.resolution)
-    default = steady.CHORD_CONTRACTION
+    before = steady.CHORD_CONTRACTION
+    default = args.contraction
     seconds = {0.0: [], default: []}
     results = {}
     for _ in range(args.repeat):
         for c in seconds:
             s, results[c] = run(scene, args.emoduli, c)
             seconds[c].append(s)
-    steady.CHORD_CONTRACTION = default
+    steady.CHORD_CONTRACTION = before
     newton, chord = results[0.0], results[default]
     both = [(a, b) for a, b in zip(newton, chord)
             if a.converged and b.converged]

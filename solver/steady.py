@@ -46,9 +46,13 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
 #: back substitution and a residual, about a tenth of a Newton step at
 #: the medium preset, whose Jacobian's assembly takes 0.8-1.2 s of a
 #: 1.1-1.5 s step) when that step reduces the residual by at least this
-#: factor; otherwise the step is undone and a new Jacobian assembled. 0:
-#: Newton's method throughout
-CHORD_CONTRACTION = 0.25
+#: factor; otherwise the step is undone and a new Jacobian assembled.
+#: 0 (the default): Newton's method throughout. 0.25 halves a
+#: continuation's time (benchmarks/newton_chord.py: 0.47 coarse, 0.55
+#: medium, D the same to 5e-11), but in a medium campaign 4 of the first
+#: 5 radii stalled stiffer than without (docs/solver.md, "Chord
+#: steps"): off until the soft edge's reach with it is measured
+CHORD_CONTRACTION = 0.0
 
 
 class SolverError(RuntimeError):
