@@ -49,9 +49,10 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
 #: factor; otherwise the step is undone and a new Jacobian assembled.
 #: 0 (the default): Newton's method throughout. 0.25 halves a
 #: continuation's time (benchmarks/newton_chord.py: 0.47 coarse, 0.55
-#: medium, D the same to 5e-11), but in a medium campaign 4 of the first
-#: 5 radii stalled stiffer than without (docs/solver.md, "Chord
-#: steps"): off until the soft edge's reach with it is measured
+#: medium, D the same to 5e-11), but in a medium campaign 2 of the 4
+#: radii finished stalled 16-25 % stiffer in E than without
+#: (docs/solver.md, "Chord steps"): off until the soft edge's reach with
+#: it is measured on a whole campaign
 CHORD_CONTRACTION = 0.0
 
 
