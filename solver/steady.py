@@ -169,7 +169,7 @@ class SteadyFSI:
 
         tau, r_prev = float(pseudo_time), None
         chord = None  # solve with the last factorised Jacobian
-        saved = vec.CreateVector()
+        saved, saved_res = vec.CreateVector(), vec.CreateVector()
         chords = 0
         rnorm = None
         it = 0  # Jacobians assembled (Newton steps)
@@ -189,11 +189,12 @@ class SteadyFSI:
                                     f"Newton too slow (residual "
                                     f"{rnorm / r0:.1e} after {it} steps)",
                                     chord_steps=chords)
-            if chord is not None and not tau:
+            if chord is not None and not tau and CHORD_CONTRACTION > 0:
                 # a step with the last Jacobian, kept if it contracts the
                 # residual fast (it costs a back substitution and a
                 # residual, a tenth of a Newton step)
-                saved.data = res
+                saved.data = vec
+                saved_res.data = res
                 chord(res, du)
                 vec.data -= du
                 trial = residual()
@@ -206,8 +207,8 @@ class SteadyFSI:
                         return NewtonReport(True, it, rnorm / r0,
                                             chord_steps=chords)
                     continue
-                vec.data += du
-                res.data = saved
+                vec.data = saved  # exactly the state before
+                res.data = saved_res
                 chord = None
             if it >= maxit:
                 break
