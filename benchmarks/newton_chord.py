@@ -44,18 +44,20 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--contraction", type=float, default=0.25)
     args = ap.parse_args()
+    if not 0 < args.contraction < 1:
+        ap.error(f"--contraction must lie in (0, 1), got {args.contraction}")
     scene = Scene(geometry=args.geometry, radius=args.radius,
                   resolution=args.resolution)
     before = steady.CHORD_CONTRACTION
-    default = args.contraction
-    seconds = {0.0: [], default: []}
+    contraction = args.contraction
+    seconds = {0.0: [], contraction: []}
     results = {}
     for _ in range(args.repeat):
         for c in seconds:
             s, results[c] = run(scene, args.emoduli, c)
             seconds[c].append(s)
     steady.CHORD_CONTRACTION = before
-    newton, chord = results[0.0], results[default]
+    newton, chord = results[0.0], results[contraction]
     both = [(a, b) for a, b in zip(newton, chord)
             if a.converged and b.converged]
     d = max((abs(b.deform / a.deform - 1) for a, b in both), default=np.nan)
@@ -68,14 +70,14 @@ def main() -> None:
           f"{args.repeat}) |")
     print("|---|---|---|---|---|---|")
     for c, label in ((0.0, "a Jacobian per step"),
-                     (default, f"chord steps ({default})")):
+                     (contraction, f"chord steps ({contraction})")):
         res = results[c]
         ok = [r for r in res if r.converged]
         print(f"| {label} | {len(ok)} of {len(res)} | "
               f"{min(r.scene['emodulus'] for r in ok) if ok else np.nan} | "
               f"{res[-1].continuation_steps} | {res[-1].remeshings} | "
               f"{statistics.median(seconds[c]):.1f} |")
-    ratio = statistics.median(seconds[default]) / statistics.median(
+    ratio = statistics.median(seconds[contraction]) / statistics.median(
         seconds[0.0])
     print(f"\ntime ratio chord / Newton: {ratio:.2f}; largest difference "
           f"on {len(both)} moduli converged in both: D {d:.1e}, "
