@@ -482,7 +482,7 @@ def remesh_fluid(model):
     if len(children):
         _set_linear(ps_gf, children, ps_new[children])
     transfer_flow(model, new)
-    new.newton(maxit=30, freedofs=new.flow_dofs())
+    new.solve_flow()
     return new
 
 

@@ -285,7 +285,7 @@ def remesh(model):
     # the flow around the new (fixed) shape first, then everything, by a
     # homotopy from the transferred state: the transfer error R0 of the
     # residual is removed in steps, R(x) = (1 - s) R0 for s -> 1
-    new.newton(maxit=30, freedofs=new.flow_dofs())
+    new.solve_flow()
     settle(new)
     return new
 

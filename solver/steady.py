@@ -57,6 +57,12 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
 #: it is measured on a whole campaign
 CHORD_CONTRACTION = 0.0
 
+#: Newton steps of the flow-only solve around a fixed shape
+#: (:meth:`SteadyFSI.solve_flow`), and of its Stokes start (linear: one
+#: step, the others only if round-off leaves it short of the tolerance)
+FLOW_MAXIT = 30
+STOKES_MAXIT = 3
+
 
 def checked_chord_contraction(value: float | None) -> float:
     """The chord steps' contraction factor (None: :data:`CHORD_CONTRACTION`)
@@ -326,6 +332,41 @@ class SteadyFSI:
         for i in range(start, self.X.ndof):
             free[i] = False
         return free
+
+    def solve_flow(self, maxit: int = FLOW_MAXIT) -> NewtonReport:
+        """Solve the flow (u, p) around the current, fixed shape
+
+        For a power law: Stokes flow at the power law's consistency first
+        (one linear solve, whatever the flow before), then Newton's
+        method for the power law from it. From the flow carried over to
+        a new mesh (:func:`.remesh.transfer_flow`), Newton's method for
+        the power law converged linearly, in 14-30 steps at the medium
+        preset; from the Stokes flow in 5-8 (session 12,
+        ``benchmarks/flow_resolve.py``).
+
+        Parameters
+        ----------
+        maxit
+            Newton steps of the power-law solve
+
+        Returns
+        -------
+        report
+            Newton's report of the last solve; the cell's unknowns and
+            the cell speed are unchanged
+        """
+        flow = self.flow_dofs()
+        power = self._power.Get()
+        if power > 0 and self.scene.fluid.model == "power-law":
+            # the scene's boundary data (the power law's inflow and
+            # outlet pressure) kept: Stokes' inflow and pressure level
+            # would have to be undone by the power law's Newton steps
+            self._power.Set(0.0)
+            try:
+                self.newton(maxit=STOKES_MAXIT, freedofs=flow)
+            finally:
+                self._power.Set(power)
+        return self.newton(maxit=maxit, freedofs=flow)
 
     def stiff_start(self, emodulus: float = 1000.0) -> NewtonReport:
         """Solve the nearly rigid cell, the start of every continuation

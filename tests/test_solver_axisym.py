@@ -183,6 +183,38 @@ def test_fluid_remeshing_carries_the_cell_exactly():
         model = new
 
 
+def test_flow_solve_from_stokes_reaches_the_same_flow_in_fewer_steps(
+        monkeypatch):
+    """After a remeshing the flow around the fixed shape is solved from
+    Stokes flow (SteadyFSI.solve_flow): the same flow as Newton's method
+    from the carried-over flow, in fewer power-law Newton steps"""
+    from dclab_hyperlut.solver import steady
+    from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
+    model = continued_model(Scene(radius=7.82, resolution="coarse"),
+                            [200, 50, 20, 10, 5, 3])
+    captured = []
+    monkeypatch.setattr(steady.SteadyFSI, "solve_flow",
+                        lambda self, *a, **k: captured.append(self))
+    new = remesh_fluid(model)  # the flow carried over, not solved
+    monkeypatch.undo()
+    assert captured == [new]
+    start = new.gf.vec.FV().NumPy().copy()
+    nu = new.X.components[0].ndof
+    carried = new.newton(maxit=30, freedofs=new.flow_dofs())
+    u_carried = new.gf.vec.FV().NumPy()[:nu].copy()
+    new.gf.vec.FV().NumPy()[:] = start
+    stokes = new.solve_flow()
+    u_stokes = new.gf.vec.FV().NumPy()[:nu]
+    assert carried.converged and stokes.converged
+    # measured: 10 and 5 steps (session 12)
+    assert stokes.iterations < carried.iterations
+    scale = np.max(np.abs(u_carried))
+    assert np.max(np.abs(u_stokes - u_carried)) < 1e-8 * scale
+    # the cell's unknowns and the speed are untouched by the flow solve
+    cut = nu + new.X.components[1].ndof
+    assert np.array_equal(new.gf.vec.FV().NumPy()[cut:], start[cut:])
+
+
 def test_edge_shape_function_at_the_midpoint():
     """The constant fluid_remesh relies on: NGSolve's quadratic edge
     function at the edge's midpoint"""
