@@ -7,9 +7,12 @@ no geometric deformation (D below 1e-8).
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
+
+logger = logging.getLogger(__name__)
 
 #: Rational quadratic segments of a deformed interface per element edge
 #: of the cell's size along it (each segment end is a mesh vertex)
@@ -182,4 +185,10 @@ def axisymmetric_mesh(spec: MeshSpec, interface=None):
     geo.SetDomainMaxH(2, spec.h_cell)
     mesh = ngsolve.Mesh(geo.GenerateMesh(maxh=spec.h_far, grading=0.3))
     mesh.Curve(spec.order)
+    if interface is not None and logger.isEnabledFor(logging.DEBUG):
+        edges = np.hypot(*np.diff(pos, axis=0).T)
+        logger.debug("deformed interface: %d edges (shortest %.3g, median "
+                     "%.3g of h_cell), %d elements", len(edges),
+                     edges.min() / spec.h_cell,
+                     np.median(edges) / spec.h_cell, mesh.ne)
     return mesh
