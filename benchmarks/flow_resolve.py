@@ -22,7 +22,7 @@ continuation does).
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/flow_resolve.py \\
-        --resolution medium --scenes 3.09:1.2 9.6:2.3 --repeat 1
+        --resolution medium --scenes 3.09:1.2 9.6:3.2 --repeat 1
 """
 from __future__ import annotations
 
@@ -89,7 +89,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", default="medium",
                     choices=["coarse", "medium", "fine"])
-    ap.add_argument("--scenes", nargs="+", default=["3.09:1.2", "9.6:2.3"],
+    ap.add_argument("--scenes", nargs="+", default=["3.09:1.2", "9.6:3.2"],
                     help="radius [um]:Young's modulus [kPa]")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--chord-contraction", type=float, default=0.0)
