@@ -333,15 +333,31 @@ class SteadyFSI:
             free[i] = False
         return free
 
+    def _stokes_first(self, **newton_options) -> NewtonReport | None:
+        """For a power law: one Newton solve with the power off (Stokes
+        flow at the power law's consistency), the scene's boundary data
+        kept (the power law's developed inflow and outlet pressure:
+        Stokes' own would have to be undone by the power law's Newton
+        steps); the power restored. Its report; None for other fluids"""
+        power = self._power.Get()
+        if not (power > 0 and self.scene.fluid.model == "power-law"):
+            return None
+        self._power.Set(0.0)
+        try:
+            return self.newton(**newton_options)
+        finally:
+            self._power.Set(power)
+
     def solve_flow(self, maxit: int = FLOW_MAXIT) -> NewtonReport:
         """Solve the flow (u, p) around the current, fixed shape
 
         For a power law: Stokes flow at the power law's consistency first
-        (one linear solve, whatever the flow before), then Newton's
-        method for the power law from it. From the flow carried over to
-        a new mesh (:func:`.remesh.transfer_flow`), Newton's method for
-        the power law converged linearly, in 14-30 steps at the medium
-        preset; from the Stokes flow in 5-8 (session 12,
+        (one linear solve, whatever the flow before, the scene's boundary
+        data kept), then Newton's method for the power law from it. From
+        the flow carried over to a new mesh
+        (:func:`.remesh.transfer_flow`), Newton's method for the power
+        law converged linearly, in 13-26 steps at the medium preset; from
+        the Stokes flow in 6-8 (session 12,
         ``benchmarks/flow_resolve.py``).
 
         Parameters
@@ -356,24 +372,18 @@ class SteadyFSI:
             the cell speed are unchanged
         """
         flow = self.flow_dofs()
-        power = self._power.Get()
-        if power > 0 and self.scene.fluid.model == "power-law":
-            # the scene's boundary data (the power law's inflow and
-            # outlet pressure) kept: Stokes' inflow and pressure level
-            # would have to be undone by the power law's Newton steps
-            self._power.Set(0.0)
-            try:
-                self.newton(maxit=STOKES_MAXIT, freedofs=flow)
-            finally:
-                self._power.Set(power)
+        self._stokes_first(maxit=STOKES_MAXIT, freedofs=flow)
         return self.newton(maxit=maxit, freedofs=flow)
 
     def stiff_start(self, emodulus: float = 1000.0) -> NewtonReport:
         """Solve the nearly rigid cell, the start of every continuation
 
         First with a Newtonian fluid at the power law's consistency
-        (Stokes flow past a nearly rigid cell: one Newton step), then,
-        from that flow, with the scene's power law.
+        (Stokes flow past a nearly rigid cell: one Newton step) with the
+        scene's boundary data, then, from that flow, with the scene's
+        power law (medium, r = 3.09 and 9.6 um: 6 power-law Newton steps;
+        16 and 11 from Stokes' own inflow and outlet pressure, session
+        12).
 
         Parameters
         ----------
@@ -386,14 +396,14 @@ class SteadyFSI:
             Newton's report of the last solve; the model holds its state
         """
         self.set_emodulus(emodulus)
-        self._power.Set(0.0)
+        self._power.Set(1.0)
         self.set_inflow()
-        rep = self.newton()
-        if rep.converged and self.scene.fluid.model == "power-law":
-            self._power.Set(1.0)
-            self.set_inflow()
-            rep = self.newton(maxit=40)  # from the Newtonian flow
-        return rep
+        first = self._stokes_first()
+        if first is None:
+            return self.newton()
+        if not first.converged:
+            return first
+        return self.newton(maxit=40)  # from the Newtonian flow
 
     def set_emodulus(self, emodulus: float) -> None:
         """Young's modulus [kPa] of the next solve"""
