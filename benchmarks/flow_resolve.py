@@ -17,7 +17,8 @@ Newton steps, seconds (median of ``--repeat``), the largest difference
 between the two flows relative to the largest velocity, and the Newton
 steps of the coupled problem that follow (``newton(maxit=20)`` after the
 fluid remeshing, ``remesh.settle`` after the whole one, as the
-continuation does).
+continuation does). ``--geometry square``: the square channel's fluid
+remeshing (``fluid_remesh3d.remesh_fluid(..., solve=False)``).
 
 Usage::
 
@@ -63,11 +64,17 @@ def carried_over(model, way):
     raise RuntimeError(f"{way.__name__} did not solve the flow")
 
 
-def continued(radius: float, emodulus: float, resolution: str):
+def continued(radius: float, emodulus: float, resolution: str,
+              geometry: str = "cylinder"):
     """A model continued from a stiff start to `emodulus` [kPa], steps of
     1/1.3 in E, halved where Newton's method fails"""
-    model = AxisymmetricFSI(Scene(radius=radius, resolution=resolution,
-                                  emodulus=30.0))
+    scene = Scene(geometry=geometry, radius=radius, resolution=resolution,
+                  emodulus=30.0)
+    if geometry == "square":
+        from dclab_hyperlut.solver.square import SquareFSI
+        model = SquareFSI(scene)
+    else:
+        model = AxisymmetricFSI(scene)
     assert model.stiff_start(30.0).converged
     emod, ratio = 30.0, 1.3
     while emod > emodulus * (1 + 1e-12):
@@ -93,15 +100,23 @@ def main() -> None:
                     help="radius [um]:Young's modulus [kPa]")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--chord-contraction", type=float, default=0.0)
+    ap.add_argument("--geometry", default="cylinder",
+                    choices=["cylinder", "square"])
     args = ap.parse_args()
+    if args.geometry == "square":
+        from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid as r3
+        ways = (r3,)
+    else:
+        ways = (remesh_fluid, remesh)
     print("| r [um] | E [kPa] | remeshing | ndof | way | flow Newton steps "
           "| flow s (median) | then coupled steps | max |du| / max |u| |")
     print("|---|---|---|---|---|---|---|---|---|")
     for item in args.scenes:
         radius, emod = (float(v) for v in item.split(":"))
-        model = continued(radius, emod, args.resolution)
-        for way in (remesh_fluid, remesh):
-            new = carried_over(model, way)
+        model = continued(radius, emod, args.resolution, args.geometry)
+        for way in ways:
+            new = (way(model, solve=False) if args.geometry == "square"
+                   else carried_over(model, way))
             start = new.gf.vec.FV().NumPy().copy()
             nflow = (new.X.components[0].ndof
                      + new.X.components[1].ndof)
