@@ -60,7 +60,7 @@ def main() -> None:
         e_ref = float(get_emodulus(
             deform=last.deform, area_um=last.area_um, medium=6.0,
             channel_width=20, flow_rate=0.04, px_um=0, temperature=None,
-            lut_data="HE-2D-FEM-22", method="exact"))
+            visc_model=None, lut_data="HE-2D-FEM-22", method="exact"))
         ratio = moduli[-1] / e_ref if np.isfinite(e_ref) else float("nan")
         print(f"| {name} | {radius} | {moduli[-1]} | yes | "
               f"{last.deform:.5f} | {last.area_um:.2f} | "

@@ -65,11 +65,26 @@ def interface_reference_points(model, t: np.ndarray) -> np.ndarray:
     return pts
 
 
+#: Relative moves towards the cell's centre (negative: away from it)
+#: tried in turn for a contour point that netgen's point search misses.
+#: Measured: it missed one point 0.006 um from an interface vertex of a
+#: remeshed r = 9.61 um cell (coarse, E = 0.951 kPa), at 1e-9 to 1e-3 of
+#: its distance inside and to 1e-5 outside; the displacement is
+#: continuous across the interface, so either side serves
+CONTOUR_NUDGES = (1e-9, -1e-9, 1e-6, -1e-6, 1e-4, -1e-4, 1e-3, -1e-3)
+
+
 def evaluate(cf, mesh, points: np.ndarray) -> np.ndarray:
     """Values of a (vector) coefficient at points (N, 2) of `mesh`"""
     mp = mesh(points[:, 0].copy(), points[:, 1].copy())
     vals = np.asarray(cf(mp))
     return vals.reshape(len(points), -1)
+
+
+def located(mesh, points: np.ndarray) -> np.ndarray:
+    """Which points (N, 2) netgen's point search finds in `mesh`"""
+    mp = np.asarray(mesh(points[:, 0].copy(), points[:, 1].copy()))
+    return mp["nr"] >= 0
 
 
 def towards_centre(points: np.ndarray, fraction: float,
@@ -89,9 +104,22 @@ def deformed_contour(model, t: np.ndarray) -> np.ndarray:
     """Current contour (z, r) at the interface parameters t"""
     ref = interface_reference_points(model, t)
     # a hair inside the cell: a point of a remeshed interface's spline can
-    # lie just outside the curved (order 3) mesh boundary ("not in mesh")
-    inner = towards_centre(ref, 1e-9)
-    disp = evaluate(model.gf.components[2], model.mesh, inner)
+    # lie just outside the curved (order 3) mesh boundary ("not in mesh");
+    # where the search misses it there, a little further in or out
+    probe = towards_centre(ref, CONTOUR_NUDGES[0])
+    todo = ~located(model.mesh, probe)
+    for fraction in CONTOUR_NUDGES[1:]:
+        if not todo.any():
+            break
+        moved = towards_centre(ref[todo], fraction, outline=ref)
+        found = located(model.mesh, moved)
+        idx = np.flatnonzero(todo)[found]
+        probe[idx] = moved[found]
+        todo[idx] = False
+    if todo.any():
+        raise RuntimeError(f"{todo.sum()} contour points are not found in "
+                           f"the mesh, first at {ref[todo][0]} um")
+    disp = evaluate(model.gf.components[2], model.mesh, probe)
     cur = ref + disp
     cur[np.isin(t, (0.0, 1.0)), 1] = 0.0  # the axis points stay on it
     return cur
