@@ -334,8 +334,17 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
         result.emodulus_reached = e_now
         return result
 
-    def observe(result: RunResult) -> RunResult:
-        """Fill `result` with the observables of the current state"""
+    def observe(result: RunResult) -> str | None:
+        """Fill `result` with the observables of the current state; the
+        reason when they cannot be computed (`result` is then not to be
+        used: the continuation yields blank results in its place)"""
+        try:
+            _observe(result)
+        except Exception as exc:  # a point search, a singular projection
+            return f"observables failed: {type(exc).__name__}: {exc}"
+        return None
+
+    def _observe(result: RunResult) -> None:
         result.converged = True
         result.cell_speed = model.speed() * 1e-3  # um/ms = mm/s -> m/s
         obs = measure(model)
@@ -356,7 +365,6 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                 result.peak_surface_shear = stress.peak_shear
             # after a remeshing the sphere's points are no longer the
             # interface of the mesh: the stresses are not measured (None)
-        return result
 
     # 1. nearly rigid cell, Newtonian (Stokes: linear), then the fluid
     e_start = max(RIGID_EMODULUS, targets[0])
@@ -467,10 +475,10 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                     # its own modulus: beyond the last target reached
                     edge = state(e_now, last_ok)
                     edge.reason = SOFTEST_REASON
-                    observe(edge)
-                    edge.seconds = time.perf_counter() - t0
-                    t0 = time.perf_counter()
-                    yield edge
+                    if observe(edge) is None:
+                        edge.seconds = time.perf_counter() - t0
+                        t0 = time.perf_counter()
+                        yield edge
                 yield from failed(target, reason, rep, e_now)
                 return
         # a state on a degenerate fluid mesh is re-solved on a fresh one
@@ -484,7 +492,10 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                       "failed")
             yield from failed(target, reason, rep, e_now)
             return
-        observe(result)
+        error = observe(result)
+        if error is not None:
+            yield from failed(target, error, rep, e_now)
+            return
         result.seconds = time.perf_counter() - t0
         t0 = time.perf_counter()
         last_target = target

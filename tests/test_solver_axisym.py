@@ -315,6 +315,25 @@ def test_not_converged_is_reported(monkeypatch):
     assert res.deform is None and res.area_um is None
 
 
+def test_failed_observables_are_reported_not_raised(monkeypatch):
+    """A converged state whose observables cannot be computed (here: the
+    contour's point search raises) ends the continuation with a reason,
+    as a campaign stores it, instead of an exception that loses the
+    radius's remaining moduli"""
+    def broken(model):
+        raise RuntimeError("3 contour points are not found in the mesh")
+    monkeypatch.setattr(solver_run, "measure", broken)
+    res = list(solver_run.continuation(Scene(radius=3.09,
+                                             resolution="coarse"),
+                                       [30.0, 20.0]))
+    assert [r.scene["emodulus"] for r in res] == [30.0, 20.0]
+    for r in res:
+        assert not r.converged
+        assert r.reason.startswith("observables failed: RuntimeError: 3 "
+                                   "contour points")
+        assert r.deform is None and r.area_um is None
+
+
 def test_no_step_is_taken_onto_a_degenerate_mesh(monkeypatch):
     """A continuation step that converges on a fluid mesh below the
     trusted Jacobian is retried shorter, never continued from: with the
