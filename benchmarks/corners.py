@@ -4,12 +4,12 @@ The smallest and largest cell of the table's sampling (r = 3.09 and
 9.61 um), each at its stiffest and softest modulus of the reference's
 support (23.75 kPa; 0.377 kPa for the small cell and, for the large
 one, the reference's softest modulus above 290 um^2, 0.949 kPa, reached
-here through the 40-modulus sampling's 1.035 and 0.951 kPa). Each
-corner: converged, volume against the sphere's, D, area, seconds, and
-HE-2D-FEM-22's E at the run's (area, D) through dclab's exact lookup
-(NaN outside its hull). The largest softest corner costs about 11
-minutes at the coarse preset, too long for the test suite, which runs
-the other three (``tests/test_solver_axisym.py -k corner``).
+here through the 40-modulus sampling's 1.129, 1.035, 0.992 and 0.951
+kPa). Each corner: converged, volume against the sphere's, D, area,
+seconds, and HE-2D-FEM-22's E at the run's (area, D) through dclab's
+exact lookup (NaN outside its hull). Session 13, coarse: 5, 10, 65 and
+111 s; the tests run all four (``tests/test_solver_axisym.py -k
+"corner"``).
 
 Usage::
 
@@ -31,7 +31,7 @@ CORNERS = {
     "smallest stiffest": (3.09, [23.75]),
     "largest stiffest": (9.61, [23.75]),
     "smallest softest": (3.09, [0.377]),
-    "largest softest": (9.61, [1.129, 1.035, 0.951]),
+    "largest softest": (9.61, [1.129, 1.035, 0.992, 0.951]),
 }
 
 

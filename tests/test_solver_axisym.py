@@ -517,30 +517,47 @@ def test_smallest_softest_corner():
     assert 0.377 / e_ref == pytest.approx(1, abs=0.02)
 
 
-@pytest.mark.parametrize("radius,softest", [(9.12, 1.6)])
-def test_corners_of_the_range(radius, softest):
-    """Large cell, stiffest and softest (coarse)
+def test_largest_corners():
+    """The largest cell of the sampling (r = 9.61 um, HE-2D-FEM-22's
+    largest radius) from its stiffest modulus to the reference's softest
+    one above 290 um^2 (0.949 kPa; here the 40-modulus sampling's 0.951
+    kPa), coarse, through the sampling's 1.129, 1.035 and 0.992 kPa
 
-    Stiffest: converged, volume conserved. Softest: E against dclab's
-    HE-2D-FEM-22 (COMSOL, same scene) at the simulated (area, D), an
-    independent reference (measured: -0.005 %). r = 9.12 um: the softest
-    state reached for 9.61 um lies outside HE-2D-FEM-22's hull.
+    Independent references: dclab's HE-2D-FEM-22 (COMSOL, same scene) at
+    the simulated (area, D) where it covers them (measured 1.129 and
+    1.035 kPa: E / E_ref 0.9938 and 0.9933), the reference's own run of
+    this radius at 0.992 kPa, its softest (record at 335.20 um^2, D
+    0.1076; measured: D -0.4 %, area +0.02 %), and the sphere's volume.
+    0.951 kPa lies beyond the reference's runs of this radius (measured:
+    D 0.1128 at 337.8 um^2, 111 s in all on this machine).
     """
+    from dclab.features.emodulus import load_lut
     from dclab_hyperlut import get_emodulus
-    from dclab_hyperlut.solver import continuation
-    stiff, soft = continuation(Scene(radius=radius, resolution="coarse"),
-                               [30.0, softest])
-    volume = 4 / 3 * np.pi * radius**3
-    for res in (stiff, soft):
-        assert res.converged, res.reason
-        assert res.volume == pytest.approx(volume, rel=1e-3)
+    scene = Scene(radius=9.61, resolution="coarse")
+    # two continuations: the soft corner's reach depends on the path (with
+    # 23.75 kPa on the same path it stalled at 1.244 kPa, docs/solver.md)
+    stiff, = solver_run.continuation(scene, [23.75])
+    moduli = [1.129, 1.035, 0.992, 0.951]
+    res = list(solver_run.continuation(scene, moduli))
+    volume = 4 / 3 * np.pi * 9.61**3
+    assert [r.scene["emodulus"] for r in res] == moduli
+    for r in [stiff] + res:
+        assert r.converged, r.reason
+        assert r.volume == pytest.approx(volume, rel=1e-3)
+    e1, e2, last_ref, corner = res
     assert 0 < stiff.deform < 1e-3
-    assert 0.03 < soft.deform < 0.1
-    e_ref = get_emodulus(deform=soft.deform, area_um=soft.area_um,
-                         medium=6.0, channel_width=20, flow_rate=0.04,
-                         px_um=0, temperature=None, lut_data="HE-2D-FEM-22",
-                         method="exact")
-    assert softest / e_ref == pytest.approx(1, abs=0.02)
+    for r in (e1, e2):
+        e_ref = get_emodulus(deform=r.deform, area_um=r.area_um,
+                             medium=6.0, channel_width=20, flow_rate=0.04,
+                             px_um=0, temperature=None, visc_model=None,
+                             lut_data="HE-2D-FEM-22", method="exact")
+        assert r.scene["emodulus"] / e_ref == pytest.approx(1, abs=0.015)
+    lut, _ = load_lut("HE-2D-FEM-22")
+    iso = lut[lut[:, 2] == 0.992]
+    rec = iso[np.argmax(iso[:, 0])]  # the largest cell on it: this radius
+    assert rec[0] == pytest.approx(last_ref.area_um, abs=0.3)
+    assert last_ref.deform == pytest.approx(rec[1], rel=0.015)
+    assert corner.deform > last_ref.deform
 
 
 def test_surface_stresses_of_a_rigid_sphere():
