@@ -91,6 +91,16 @@ PREDICTOR_JACOBIAN = 0.5
 #: (:mod:`.remesh`)
 FULL_REMESH_TURN = 1.5
 
+#: When the remeshing of a state fails, the state before it on the same
+#: mesh (one continuation step stiffer, less deformed) is remeshed
+#: instead and the continuation goes on from there with half the step
+#: (session 13: r = 9.61 um, coarse, with 23.75 kPa on its path: a step
+#: 2.10 -> 1.248 kPa converged on a distorted state (cell elements of
+#: quality 1.63) whose whole and fluid remeshings both failed, and the
+#: continuation stalled at 1.244 kPa; without 23.75 kPa the path remeshed
+#: at 1.295 kPa and reached 0.951)
+ROLL_BACK = True
+
 #: Largest number of remeshings in one run
 MAX_REMESH = 40
 
@@ -383,10 +393,12 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
     log_step = math.log(MAX_STEP_RATIO)
     remeshed_at = None  # modulus of the last remeshing
 
+    meshed_at = e_start  # modulus at which the current mesh was made
+
     def remesh_now():
         """Continue on a fresh mesh; its final Newton report, or None
         when remeshing failed (the old mesh is kept)"""
-        nonlocal model, history, remeshed_at
+        nonlocal model, history, remeshed_at, meshed_at
         remeshed_at = e_now
         new, final = try_remesh()
         if new is None:
@@ -395,10 +407,35 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
             return None
         model = new
         stats["remeshings"] += 1
+        meshed_at = e_now
         history = [(1 / e_now, model.gf.vec.FV().NumPy().copy())]
         logger.debug("remeshed at E %.5g: min J %.3f", e_now,
                      model.min_jacobian())
         return final
+
+    def remesh_before():
+        """After a failed remeshing: remesh the previous state of this
+        mesh instead (see :data:`ROLL_BACK`); True when the continuation
+        goes on from there, False when nothing changed"""
+        nonlocal e_now, remeshed_at, log_step
+        if (not ROLL_BACK or len(history) < 2
+                or stats["remeshings"] >= MAX_REMESH):
+            return False
+        e_prev = 1 / history[-2][0]
+        if e_prev == meshed_at:  # that state's mesh is fresh already
+            return False
+        e_bad, bad, failed_at = e_now, history[-1][1], remeshed_at
+        model.gf.vec.FV().NumPy()[:] = history[-2][1]
+        e_now = e_prev
+        model.set_emodulus(e_now)
+        if remesh_now() is not None:
+            log_step = math.log(e_prev / e_bad) / 2
+            logger.debug("rolled back from E %.5g to %.5g", e_bad, e_prev)
+            return True
+        model.gf.vec.FV().NumPy()[:] = bad
+        e_now, remeshed_at = e_bad, failed_at
+        model.set_emodulus(e_now)
+        return False
 
     last_ok, last_target = rep, e_start
     for target in targets:
@@ -446,9 +483,11 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                 if (e_now > targets[-1] * (1 + 1e-12)
                         and model.min_jacobian() < REMESH_JACOBIAN
                         and stats["remeshings"] < MAX_REMESH):
-                    # on failure the old mesh is kept; the continuation
-                    # goes on with it (and stops where it tangles)
-                    remesh_now()
+                    # on failure the state before is remeshed, or the old
+                    # mesh kept: the continuation goes on with it (and
+                    # stops where it tangles)
+                    if remesh_now() is None:
+                        remesh_before()
                 continue
             vec.FV().NumPy()[:] = history[-1][1]
             model.set_emodulus(e_now)

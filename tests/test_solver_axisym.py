@@ -393,6 +393,42 @@ def test_a_stall_on_an_old_mesh_is_retried_on_a_fresh_one(monkeypatch):
     assert res[-1].min_mesh_jacobian >= 0.9
 
 
+def test_a_failed_remeshing_remeshes_the_state_before(monkeypatch,
+                                                      caplog):
+    """When both remeshings of a state fail, the continuation remeshes
+    the state one step before it on the same mesh and goes on from there
+    (`run.ROLL_BACK`). Forced: remeshing below a mesh Jacobian of 0.95,
+    and every remeshing at the first modulus where one is tried fails;
+    the result is that of the plain continuation (D to 0.5 %, as for
+    remeshing at every step)"""
+    from dclab_hyperlut.solver import fluid_remesh, remesh
+    scene = Scene(radius=6.0, emodulus=2.0, resolution="coarse")
+    plain = simulate(scene)
+    failing = []
+
+    def fails_first(way):
+        def wrapped(model):
+            emod = round(model._mu.Get() * 3e-3, 9)
+            failing[:] = failing or [emod]
+            if emod == failing[0]:
+                raise RuntimeError("forced")
+            return way(model)
+        wrapped.__name__ = way.__name__
+        return wrapped
+
+    monkeypatch.setattr(solver_run, "REMESH_JACOBIAN", 0.95)
+    monkeypatch.setattr(fluid_remesh, "remesh_fluid",
+                        fails_first(fluid_remesh.remesh_fluid))
+    monkeypatch.setattr(remesh, "remesh", fails_first(remesh.remesh))
+    with caplog.at_level("DEBUG", logger="dclab_hyperlut.solver"):
+        res = simulate(scene)
+    assert res.converged, res.reason
+    assert res.remeshings >= 1 and res.remesh_failures == 1
+    assert f"rolled back from E {failing[0]:.5g}" in caplog.text
+    assert res.deform == pytest.approx(plain.deform, rel=5e-3)
+    assert res.volume == pytest.approx(4 / 3 * np.pi * 6.0**3, rel=1e-3)
+
+
 @pytest.mark.parametrize("min_step", [0.0, -0.1, 1.0, float("nan")])
 def test_continuation_refuses_a_bad_smallest_step(min_step):
     with pytest.raises(ValueError, match="min_step must lie in"):
@@ -495,13 +531,16 @@ def test_smallest_softest_corner():
     isoelastics (dclab's interpolant is 9 % off there, at the edge of its
     triangulation)
 
-    Measured: D = 0.0740 at A = 28.23 um^2; the records give E = 0.3794
-    kPa at that D (-0.6 %).
+    Measured: D = 0.0737 at A = 28.24 um^2 (session 13); the records
+    give E = 0.3796 kPa at that D (-0.7 %).
     """
     from dclab.features.emodulus.load import load_lut
     from dclab_hyperlut.solver import continuation
-    stiff, soft = continuation(Scene(radius=3.09, resolution="coarse"),
-                               [30.0, 0.377])
+    scene = Scene(radius=3.09, resolution="coarse")
+    # two continuations, as benchmarks/corners.py: straight to 0.377 kPa
+    # in 65 s, through 30 kPa in 260 s (the path sets the remeshings)
+    stiff, = continuation(scene, [30.0])
+    soft, = continuation(scene, [0.377])
     volume = 4 / 3 * np.pi * 3.09**3
     for res in (stiff, soft):
         assert res.converged, res.reason
