@@ -422,7 +422,8 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                 or stats["remeshings"] >= MAX_REMESH):
             return False
         e_prev = 1 / history[-2][0]
-        if e_prev == meshed_at:  # that state's mesh is fresh already
+        if math.isclose(e_prev, meshed_at, rel_tol=1e-9):
+            # that state's mesh is fresh already
             return False
         e_bad, bad, failed_at = e_now, history[-1][1], remeshed_at
         model.gf.vec.FV().NumPy()[:] = history[-2][1]
