@@ -34,7 +34,7 @@ import time
 import numpy as np
 
 from dclab_hyperlut.solver import Scene, steady
-from dclab_hyperlut.solver.axisym import AxisymmetricFSI
+from dclab_hyperlut.solver.run import model_for
 from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
 from dclab_hyperlut.solver.remesh import remesh, settle
 
@@ -70,11 +70,7 @@ def continued(radius: float, emodulus: float, resolution: str,
     1/1.3 in E, halved where Newton's method fails"""
     scene = Scene(geometry=geometry, radius=radius, resolution=resolution,
                   emodulus=30.0)
-    if geometry == "square":
-        from dclab_hyperlut.solver.square import SquareFSI
-        model = SquareFSI(scene)
-    else:
-        model = AxisymmetricFSI(scene)
+    model = model_for(scene)
     assert model.stiff_start(30.0).converged
     emod, ratio = 30.0, 1.3
     while emod > emodulus * (1 + 1e-12):

@@ -20,14 +20,7 @@ import argparse
 import time
 
 from dclab_hyperlut.solver import Scene
-
-
-def model_of(scene: Scene):
-    if scene.geometry == "square":
-        from dclab_hyperlut.solver.square import SquareFSI
-        return SquareFSI(scene)
-    from dclab_hyperlut.solver.axisym import AxisymmetricFSI
-    return AxisymmetricFSI(scene)
+from dclab_hyperlut.solver.run import model_for
 
 
 def stokes_own(model, emodulus: float):
@@ -58,7 +51,7 @@ def main() -> None:
         scene = Scene(geometry=args.geometry, radius=radius,
                       resolution=args.resolution, emodulus=30.0)
         for way in ("stokes-own", "scene's"):
-            model = model_of(scene)
+            model = model_for(scene)
             t0 = time.perf_counter()
             rep = (stokes_own(model, 30.0) if way == "stokes-own"
                    else model.stiff_start(30.0))

@@ -158,6 +158,18 @@ def _versions() -> dict:
     return {"dclab-hyperlut": __version__, "ngsolve": ngsolve.__version__}
 
 
+def model_for(scene: Scene):
+    """The steady model of `scene`'s geometry on its preset's mesh: an
+    :class:`.axisym.AxisymmetricFSI` for "cylinder", a
+    :class:`.square.SquareFSI` (eighth domain) for "square"
+    """
+    if scene.geometry == "cylinder":
+        from .axisym import AxisymmetricFSI
+        return AxisymmetricFSI(scene)
+    from .square import SquareFSI
+    return SquareFSI(scene)
+
+
 def simulate(scene: Scene, num_threads: int = 1,
              chord_contraction: float | None = None) -> RunResult:
     """Steady shape and speed of the cell of `scene`
@@ -256,7 +268,7 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                   ) -> Iterator[RunResult]:
     """:func:`continuation`, with the chord steps set by the caller"""
     import ngsolve as ng
-    from .axisym import AxisymmetricFSI, NewtonReport
+    from .axisym import NewtonReport
     from .fluid_remesh import edge_turns, remesh_fluid
     from .remesh import remesh
     targets = sorted({float(e) for e in emoduli}, reverse=True)
@@ -290,11 +302,7 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
             t0 = time.perf_counter()
             yield res
 
-    if scene.geometry == "cylinder":
-        model = AxisymmetricFSI(scene.with_(emodulus=targets[0]))
-    else:
-        from .square import SquareFSI
-        model = SquareFSI(scene.with_(emodulus=targets[0]))
+    model = model_for(scene.with_(emodulus=targets[0]))
 
     def solve(maxit=NEWTON_MAXIT, patience=None, pseudo_time=0.0):
         try:
