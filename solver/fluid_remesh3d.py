@@ -838,6 +838,7 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True):
                     reference_map=lambda m: Xgf, mesh=mesh)
     new._mu.Set(model._mu.Get())
     new._power.Set(model._power.Get())
+    new.residual_scale = model.residual_scale
     new.set_inflow()
     d_new = new.gf.components[2]
     set_p2_nodal(d_new, d_vert, d_edge, shape_mid)

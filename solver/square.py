@@ -64,6 +64,19 @@ INFLOW_SAMPLES = 256
 #: 9.1 s (one thread, measured)
 INVERSES = ("pardiso", "umfpack")
 
+#: Newton's method has converged when the residual is below this fraction
+#: of the problem's scale (:attr:`.steady.SteadyFSI.residual_floor`), the
+#: stiff start's initial residual, even where it is not below 1e-11 of
+#: the solve's own initial residual. MKL Pardiso's Newton directions
+#: differ from UMFPACK's by 1e-7 (velocity) and 5e-4 (displacement,
+#: relative) on this Jacobian (coarse, r = 9 um; pivots perturbed where
+#: UMFPACK pivots), and the residual then wanders at 1e-8 to 1e-5 of the
+#: scale where UMFPACK's converges quadratically; a continuation step
+#: from a good predictor starts at 1e-4 of the scale or less, so that its
+#: relative criterion asks for less than the floor (docs/square.md, "The
+#: residual floor")
+RESIDUAL_FLOOR = 1e-6
+
 
 def velocity_space(mesh, order: int = 2, moving: str = "interface"):
     """P2 velocity with no slip on the walls, the inlet and `moving`
@@ -277,6 +290,7 @@ class SquareFSI(SteadyFSI):
     """
 
     inverses = INVERSES
+    residual_floor = RESIDUAL_FLOOR
 
     def __init__(self, scene: Scene, spec: MeshSpec3D | None = None,
                  domain: Domain = "eighth", reference_map=None, mesh=None):

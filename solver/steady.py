@@ -57,6 +57,7 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
 #: it is measured on a whole campaign
 CHORD_CONTRACTION = 0.0
 
+
 #: Newton steps of the flow-only solve around a fixed shape
 #: (:meth:`SteadyFSI.solve_flow`), and of its Stokes start (linear: one
 #: step, the others only if round-off leaves it short of the tolerance)
@@ -136,6 +137,14 @@ class SteadyFSI:
     and set :attr:`condensed`"""
 
     condensed = False
+    #: the problem's residual scale: the initial residual of the first
+    #: Newton solve (the stiff start's, for the continuation), kept by a
+    #: remeshed model
+    residual_scale: float | None = None
+    #: Newton's method has also converged when the residual is below
+    #: this fraction of :attr:`residual_scale` (0: only relative to the
+    #: solve's own initial residual, see :meth:`newton`)
+    residual_floor: float = 0.0
 
     #: Sparse direct solvers, the first available one is used
     inverses: tuple[str, ...] = ("umfpack",)
@@ -174,7 +183,8 @@ class SteadyFSI:
                pseudo_time: float = 0.0) -> NewtonReport:
         """Newton's method; converged when the update is below `tol`
         relative to the solution, or the residual (free degrees of
-        freedom) dropped below `rtol` times its initial value
+        freedom) dropped below `rtol` times its initial value or below
+        :attr:`residual_floor` times :attr:`residual_scale`
 
         Parameters
         ----------
@@ -208,6 +218,7 @@ class SteadyFSI:
             res.data = proj * res  # Dirichlet rows are not equations
             return ng.Norm(res)
 
+        floor = self.residual_floor * (self.residual_scale or 0.0)
         tau, r_prev = float(pseudo_time), None
         chord = None  # solve with the last factorised Jacobian
         saved, saved_res = vec.CreateVector(), vec.CreateVector()
@@ -222,7 +233,9 @@ class SteadyFSI:
             r_prev = rnorm
             if r0 is None:
                 r0 = max(rnorm, 1e-300)
-            elif rnorm < rtol * r0:
+                if self.residual_scale is None:
+                    self.residual_scale = r0
+            elif rnorm < rtol * r0 or rnorm < floor:
                 return NewtonReport(True, it, rnorm / r0, chord_steps=chords)
             elif (patience is not None and it >= patience
                   and rnorm > 1e-3 * r0):
@@ -276,10 +289,10 @@ class SteadyFSI:
             du.data *= lam
             step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
             if logger.isEnabledFor(logging.DEBUG):
-                logger.debug("  Newton %d: residual %.3e, step %.3e, "
-                             "damping %g, pseudo time %.2e, min J %.3f, "
-                             "chord steps %d", it, rnorm / r0, step, lam,
-                             tau, self.min_jacobian(), chords)
+                logger.debug("  Newton %d: residual %.3e (of %.3e), step "
+                             "%.3e, damping %g, pseudo time %.2e, min J "
+                             "%.3f, chord steps %d", it, rnorm / r0, r0,
+                             step, lam, tau, self.min_jacobian(), chords)
             if not math.isfinite(step):
                 return NewtonReport(False, it, float("nan"), "NaN in Newton",
                                     chord_steps=chords)
