@@ -15,6 +15,11 @@ Usage::
         --resolution coarse medium --emoduli 5 3 2
     OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py refine \
         --resolution coarse --scales 1 0.8 0.64 --sizes cell far
+    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py seed \
+        --resolution medium --wall band graded --emoduli 5 3 2
+
+``--wall``: the wall band's element size graded with the local gap (the
+default, ``MeshSpec3D.wall_grading``) or the gap's size on all of it.
 
 ``refine``: the seed cell on one preset's mesh with element sizes
 scaled (one size at a time, or together), for the observed order.
@@ -48,10 +53,10 @@ def rigid(resolutions: list[str], radii: list[float]) -> None:
                       f"{out.seconds:.1f} |", flush=True)
 
 
-def seed(runs: list[tuple[str, "square.MeshSpec3D | None"]],
-         emoduli: list[float], resolution: str = "coarse") -> None:
-    """One continuation per mesh of `runs` (label, sizes; None: the
-    preset `label`), a table row per modulus"""
+def seed(runs: list[tuple[str, "square.MeshSpec3D"]],
+         emoduli: list[float]) -> None:
+    """One continuation per mesh of `runs` (label, sizes), a table row
+    per modulus"""
     table = dh.load_table("HE-3D-FEM-22")
     print("| mesh | dofs | E [kPa] | D | area [um^2] | volume [um^3] | "
           "rotational volume error | E_ref HE-3D-FEM-22 | E / E_ref | "
@@ -59,8 +64,7 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D | None"]],
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, spec in runs:
         t0 = time.perf_counter()
-        scene = Scene(geometry="square", emodulus=1000.0,
-                      resolution=label if spec is None else resolution)
+        scene = Scene(geometry="square", emodulus=1000.0)
         model = square.SquareFSI(scene, spec)
         rep = model.stiff_start()
         print(f"<!-- {label}: model and stiff start "
@@ -88,12 +92,23 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D | None"]],
                   f"{time.perf_counter() - t0:.0f} |", flush=True)
 
 
-def refined(resolution: str, scales: list[float], sizes: list[str]
-            ) -> list[tuple[str, "square.MeshSpec3D"]]:
+def preset_runs(resolutions: list[str], walls: list[str]
+                ) -> list[tuple[str, "square.MeshSpec3D"]]:
+    """The seed cell's mesh of each preset with each wall sizing"""
+    return [(f"{res}, wall {wall}", dataclasses.replace(
+        square.MeshSpec3D.from_preset(10.0, 7.82, res),
+        wall_grading=wall == "graded"))
+        for res in resolutions for wall in walls]
+
+
+def refined(resolution: str, scales: list[float], sizes: list[str],
+            wall: str = "graded") -> list[tuple[str, "square.MeshSpec3D"]]:
     """The preset's mesh with the element `sizes` ("cell": on and in the
     cell, with the wall band; "far"; "gap": the wall band alone)
     multiplied by each of `scales`"""
-    base = square.MeshSpec3D.from_preset(10.0, 7.82, resolution)
+    base = dataclasses.replace(
+        square.MeshSpec3D.from_preset(10.0, 7.82, resolution),
+        wall_grading=wall == "graded")
     runs = []
     for f in scales:
         change = {}
@@ -103,7 +118,8 @@ def refined(resolution: str, scales: list[float], sizes: list[str]
             change["h_far"] = base.h_far * f
         if "gap" in sizes:  # the wall band alone
             change["h_wall"] = base.h_wall * f
-        runs.append((f"{resolution}, {'+'.join(sizes)} x {f:g}",
+        runs.append((f"{resolution}, wall {wall}, {'+'.join(sizes)} "
+                     f"x {f:g}",
                      dataclasses.replace(base, **change)))
     return runs
 
@@ -119,14 +135,17 @@ def main() -> None:
                     help="refine: factors of the element sizes")
     ap.add_argument("--sizes", nargs="+", choices=["cell", "far", "gap"],
                     default=["cell", "far"], help="refine: sizes scaled")
+    ap.add_argument("--wall", nargs="+", choices=["graded", "band"],
+                    default=["graded"],
+                    help="the wall band's sizing (refine: the first)")
     args = ap.parse_args()
     if args.what == "rigid":
         rigid(args.resolution, args.radii)
     elif args.what == "seed":
-        seed([(res, None) for res in args.resolution], args.emoduli)
+        seed(preset_runs(args.resolution, args.wall), args.emoduli)
     else:
-        seed(refined(args.resolution[0], args.scales, args.sizes),
-             args.emoduli, args.resolution[0])
+        seed(refined(args.resolution[0], args.scales, args.sizes,
+                     args.wall[0]), args.emoduli)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import math
 from typing import Literal
 
+import numpy as np
+
 Domain = Literal["eighth", "quarter"]
 
 #: Copies of each symmetric part that make the whole channel
@@ -43,7 +45,8 @@ PRESETS_3D = {
 }
 
 #: Half length of the wall band next to the cell that is meshed at the
-#: gap's element size, as a multiple of the cell radius
+#: gap's element size, as a multiple of the cell radius (without
+#: :attr:`MeshSpec3D.wall_grading`)
 WALL_BAND = 1.5
 
 
@@ -59,6 +62,12 @@ class MeshSpec3D:
     #: element size on the wall next to the cell (the gap between the
     #: undeformed cell and the wall over the preset's elements across it)
     h_wall: float | None = None
+    #: grade the wall's element size with the local gap: on the wall band
+    #: (:data:`WALL_BAND`) ``h_wall`` times the local distance between
+    #: the wall and the undeformed cell over the narrowest, at most
+    #: ``h_cell`` (:func:`wall_sizes`); False: ``h_wall`` on the whole
+    #: band
+    wall_grading: bool = True
 
     @classmethod
     def from_preset(cls, half_width: float, cell_radius: float,
@@ -71,6 +80,43 @@ class MeshSpec3D:
                    h_cell=h_cell, h_far=p["far"] * half_width,
                    half_length=p["length"] * half_width, order=p["order"],
                    h_wall=min(h_gap, h_cell))
+
+
+def wall_sizes(spec: MeshSpec3D, domain: Domain = "eighth") -> np.ndarray:
+    """Points on the wall and the element size there, graded with the gap
+
+    The size at a wall point is ``h_wall`` times the point's distance
+    from the undeformed cell over the narrowest gap ``W/2 - r``, at most
+    ``h_cell``: as many elements across the gap everywhere as at its
+    narrowest, where the gap is narrower than ``h_cell`` times that
+    count. Points on a grid of spacing ``h_wall`` where the size is
+    below ``h_cell``.
+
+    Returns
+    -------
+    points
+        Rows (x, y, z, h) [µm]; empty without ``h_wall``
+    """
+    if spec.h_wall is None or spec.h_wall >= spec.h_cell:
+        return np.empty((0, 4))
+    a, r = spec.half_width, spec.cell_radius
+    gap = a - r
+    # the wall farther from the cell than this has the cell's size
+    reach = gap * spec.h_cell / spec.h_wall + r
+    extent = math.sqrt(max(reach**2 - a**2, 0.0))
+    steps = np.arange(math.ceil(extent / spec.h_wall) + 1)
+    x = spec.h_wall * np.concatenate([-steps[:0:-1], steps])
+    z = spec.h_wall * steps
+    z = z[z <= a]
+    xx, zz = np.meshgrid(x, z, indexing="ij")
+    xx, zz = xx.ravel(), zz.ravel()
+    h = spec.h_wall * (np.sqrt(xx**2 + a**2 + zz**2) - r) / gap
+    keep = h < spec.h_cell
+    rows = [np.column_stack([xx[keep], np.full(keep.sum(), a), zz[keep],
+                             h[keep]])]
+    if domain == "quarter":  # the wall z = W/2 too
+        rows.append(rows[0][:, [0, 2, 1, 3]])
+    return np.concatenate(rows)
 
 
 def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
@@ -93,7 +139,7 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
         Curved to ``spec.order``
     """
     import ngsolve as ng
-    from netgen import occ
+    from netgen import meshing, occ
     a, r, L = spec.half_width, spec.cell_radius, spec.half_length
     if domain not in MULTIPLICITY:
         raise ValueError(f"Unknown domain {domain!r} (eighth or quarter)!")
@@ -112,7 +158,8 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
         if x0 == -band and spec.h_wall is not None:
             for face in b.faces:
                 if face.name == "wall":
-                    face.maxh = spec.h_wall
+                    face.maxh = (max(spec.h_wall, spec.h_cell)
+                                 if spec.wall_grading else spec.h_wall)
         boxes.append(b)
     boxes[0].faces.Min(occ.X).name = "inlet"
     boxes[-1].faces.Max(occ.X).name = "outlet"
@@ -138,6 +185,10 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
         if face.name == "interface":
             face.maxh = spec.h_cell
     geo = occ.OCCGeometry(shape)
-    mesh = ng.Mesh(geo.GenerateMesh(maxh=spec.h_far, grading=0.3))
+    mp = meshing.MeshingParameters(maxh=spec.h_far, grading=0.3)
+    if spec.wall_grading:
+        for x, y, z, h in wall_sizes(spec, domain):
+            mp.RestrictH(x, y, z, h)
+    mesh = ng.Mesh(geo.GenerateMesh(mp))
     mesh.Curve(spec.order)
     return mesh

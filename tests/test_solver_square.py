@@ -129,6 +129,33 @@ def test_square_shape_and_volume(seed_square):
     assert -0.0387 < err < -0.0006
 
 
+def test_residual_floor_keeps_the_state(seed_square):
+    """A continuation step converged at the residual floor (1e-6 of the
+    stiff start's residual, MKL Pardiso or the first solver available)
+    gives the state of a strict solve (UMFPACK, 1e-11 of the step's own
+    residual) to 1e-4 in D (measured at r = 9 um, coarse, 500 -> 10 kPa:
+    3e-5 at most, docs/square.md)"""
+    from dclab_hyperlut.solver.square import measure
+    model, _, _ = seed_square
+    before = model.gf.vec.FV().NumPy().copy()
+    assert model.residual_scale > 0
+    try:
+        model.set_emodulus(4.0)
+        floor = model.newton(maxit=30)
+        d_floor = measure(model).shape.deform
+        model.gf.vec.FV().NumPy()[:] = before
+        model.residual_floor, model.inverses = 0.0, ("umfpack",)
+        strict = model.newton(maxit=30)
+        d_strict = measure(model).shape.deform
+    finally:
+        del model.residual_floor, model.inverses  # the class's again
+        model.gf.vec.FV().NumPy()[:] = before
+        model.set_emodulus(5.0)
+    assert floor.converged and strict.converged
+    assert floor.iterations <= strict.iterations
+    assert d_floor == pytest.approx(d_strict, rel=1e-4)
+    assert d_strict > measure(model).shape.deform  # softer: more deformed
+
 
 def test_fluid_remeshing_keeps_the_cell(seed_square):
     """Remeshing the fluid alone (the eighth): the cell's elements and
@@ -211,3 +238,27 @@ def test_square_surface_stresses():
     scale = np.sum(np.abs(st.pressure * np.cos(theta)) * st.weights)
     assert abs(st.axial_force()) < 0.02 * scale
     assert st.peak_pressure > 0 and st.peak_shear > 0
+
+
+@pytest.mark.parametrize("domain", ["eighth", "quarter"])
+def test_wall_sizes_follow_the_gap(domain):
+    """The wall's element size is the gap's at the narrowest point and
+    grows with the local distance to the cell, up to the cell's size;
+    on the quarter both walls get it (r = 9 um in W = 20 um, medium)"""
+    from dclab_hyperlut.solver.mesh3d import wall_sizes
+    spec = MeshSpec3D.from_preset(10.0, 9.0, "medium")
+    assert spec.h_wall < spec.h_cell
+    pts = wall_sizes(spec, domain)
+    x, y, z, h = pts.T
+    on_y = np.isclose(y, 10.0)
+    assert on_y.all() if domain == "eighth" else on_y.sum() == len(pts) / 2
+    # the narrowest gap, 1 um, has h_wall; elsewhere h = h_wall * gap / 1
+    gap = np.sqrt(x**2 + y**2 + z**2) - 9.0
+    np.testing.assert_allclose(h, spec.h_wall * gap / 1.0, rtol=1e-12)
+    assert h.min() == pytest.approx(spec.h_wall, rel=1e-12)
+    assert h.max() < spec.h_cell
+    # every wall point nearer than the cap is covered, to a grid step
+    assert gap.max() > (spec.h_cell / spec.h_wall - 1.5) * 1.0
+    # a small cell (the gap's size is the cell's) needs no points
+    small = MeshSpec3D.from_preset(10.0, 3.0, "medium")
+    assert len(wall_sizes(small, domain)) == 0
