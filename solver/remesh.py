@@ -100,22 +100,44 @@ def towards_centre(points: np.ndarray, fraction: float,
     return centre + (points - centre) * (1 - fraction)
 
 
+def first_accepted(points: np.ndarray, fractions, accept,
+                   outline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each point moved towards the centre of `outline` by the first of
+    `fractions` (:func:`towards_centre`) at which `accept` takes it
+
+    Parameters
+    ----------
+    accept
+        A function of moved points (M, 2) that returns which to take
+
+    Returns
+    -------
+    probe, found
+        The moved points (a point never taken keeps its place) and which
+        points were taken
+    """
+    probe = points.copy()
+    todo = np.ones(len(points), dtype=bool)
+    for fraction in fractions:
+        moved = towards_centre(points[todo], fraction, outline=outline)
+        ok = accept(moved)
+        idx = np.flatnonzero(todo)[ok]
+        probe[idx] = moved[ok]
+        todo[idx] = False
+        if not todo.any():
+            break
+    return probe, ~todo
+
+
 def deformed_contour(model, t: np.ndarray) -> np.ndarray:
     """Current contour (z, r) at the interface parameters t"""
     ref = interface_reference_points(model, t)
     # a hair inside the cell: a point of a remeshed interface's spline can
     # lie just outside the curved (order 3) mesh boundary ("not in mesh");
     # where the search misses it there, a little further in or out
-    probe = towards_centre(ref, CONTOUR_NUDGES[0])
-    todo = ~located(model.mesh, probe)
-    for fraction in CONTOUR_NUDGES[1:]:
-        if not todo.any():
-            break
-        moved = towards_centre(ref[todo], fraction, outline=ref)
-        found = located(model.mesh, moved)
-        idx = np.flatnonzero(todo)[found]
-        probe[idx] = moved[found]
-        todo[idx] = False
+    probe, found = first_accepted(ref, CONTOUR_NUDGES,
+                                  lambda x: located(model.mesh, x), ref)
+    todo = ~found
     if todo.any():
         raise RuntimeError(f"{todo.sum()} contour points are not found in "
                            f"the mesh, first at {ref[todo][0]} um")

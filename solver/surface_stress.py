@@ -80,8 +80,8 @@ def surface_stresses(model, points: int = STRESS_POINTS) -> SurfaceStresses:
         Surface pressure and shear stress at the points
     """
     import ngsolve as ng
-    from .remesh import (deformed_contour, evaluate,
-                         interface_reference_points, towards_centre)
+    from .remesh import (deformed_contour, evaluate, first_accepted,
+                         interface_reference_points)
     t = np.linspace(0, 1, points)
     ref = interface_reference_points(model, t)
     cur = deformed_contour(model, t)
@@ -92,22 +92,16 @@ def surface_stresses(model, points: int = STRESS_POINTS) -> SurfaceStresses:
     fluid = ng.CF([1.0 if m == "fluid" else 0.0
                    for m in model.mesh.GetMaterials()])
     cf = ng.CF((sigma[0, 0], sigma[0, 1], sigma[1, 1], fluid))
-    vals = np.full((points, 4), np.nan)
-    todo = np.ones(points, dtype=bool)
     # off the axis end points: their stresses are those of the nearest
     # points just off the axis (the hoop rate is 0 / 0 on it)
     probe = ref.copy()
     probe[0], probe[-1] = ref[1] * 1e-3 + ref[0] * (1 - 1e-3), \
         ref[-2] * 1e-3 + ref[-1] * (1 - 1e-3)
-    for offset in FLUID_OFFSETS:
-        pts = towards_centre(probe[todo], -offset, outline=ref)
-        val = evaluate(cf, model.mesh, pts)
-        ok = val[:, 3] > 0.5
-        idx = np.flatnonzero(todo)[ok]
-        vals[idx] = val[ok]
-        todo[idx] = False
-        if not todo.any():
-            break
+    probe, found = first_accepted(
+        probe, [-offset for offset in FLUID_OFFSETS],
+        lambda x: evaluate(cf, model.mesh, x)[:, 3] > 0.5, ref)
+    vals = np.full((points, 4), np.nan)
+    vals[found] = evaluate(cf, model.mesh, probe[found])
     tan = np.gradient(cur, axis=0)
     tan /= np.linalg.norm(tan, axis=1)[:, None]
     nrm = np.column_stack([-tan[:, 1], tan[:, 0]])  # outward
