@@ -77,6 +77,16 @@ INVERSES = ("pardiso", "umfpack")
 #: residual floor")
 RESIDUAL_FLOOR = 1e-6
 
+#: Newton's method gives up after this many steps in a row damped to
+#: 1/64 (:attr:`.steady.SteadyFSI.stagnation_limit`): on a fresh 3D
+#: fluid mesh that folds as the state relaxes (the coarse seed cell
+#: remeshed at 2.21 kPa) the residual crept from 1.2e-5 to 9.8e-6 in 12
+#: such steps, then in 30 more of the pseudo-transient retry, while the
+#: mesh's smallest Jacobian went below 0; at medium each step costs
+#: 5-10 s, and the soft edge of the campaign's largest cells went to
+#: these retries (session 14)
+STAGNATION_LIMIT = 3
+
 
 def velocity_space(mesh, order: int = 2, moving: str = "interface"):
     """P2 velocity with no slip on the walls, the inlet and `moving`
@@ -291,6 +301,7 @@ class SquareFSI(SteadyFSI):
 
     inverses = INVERSES
     residual_floor = RESIDUAL_FLOOR
+    stagnation_limit = STAGNATION_LIMIT
 
     def __init__(self, scene: Scene, spec: MeshSpec3D | None = None,
                  domain: Domain = "eighth", reference_map=None, mesh=None):

@@ -145,6 +145,10 @@ class SteadyFSI:
     #: this fraction of :attr:`residual_scale` (0: only relative to the
     #: solve's own initial residual, see :meth:`newton`)
     residual_floor: float = 0.0
+    #: Newton's method gives up after this many steps in a row whose
+    #: line search ended at its smallest damping (0: never, see
+    #: :meth:`newton`)
+    stagnation_limit: int = 0
 
     #: Sparse direct solvers, the first available one is used
     inverses: tuple[str, ...] = ("umfpack",)
@@ -184,7 +188,8 @@ class SteadyFSI:
         """Newton's method; converged when the update is below `tol`
         relative to the solution, or the residual (free degrees of
         freedom) dropped below `rtol` times its initial value or below
-        :attr:`residual_floor` times :attr:`residual_scale`
+        :attr:`residual_floor` times :attr:`residual_scale`; it gives up
+        after :attr:`stagnation_limit` steps in a row damped to 1/64
 
         Parameters
         ----------
@@ -223,6 +228,7 @@ class SteadyFSI:
         chord = None  # solve with the last factorised Jacobian
         saved, saved_res = vec.CreateVector(), vec.CreateVector()
         chords = 0
+        exhausted = 0  # steps in a row whose line search found no descent
         rnorm = None
         it = 0  # Jacobians assembled (Newton steps)
         while True:
@@ -296,6 +302,12 @@ class SteadyFSI:
             if not math.isfinite(step):
                 return NewtonReport(False, it, float("nan"), "NaN in Newton",
                                     chord_steps=chords)
+            exhausted = exhausted + 1 if lam <= 1 / 64 else 0
+            if self.stagnation_limit and exhausted >= self.stagnation_limit:
+                return NewtonReport(False, it, rnorm / r0,
+                                    f"Newton stagnates (the line search "
+                                    f"exhausted in {exhausted} steps in a "
+                                    f"row)", chord_steps=chords)
             if it > 3 and rnorm > 1e3 * r0:
                 return NewtonReport(False, it, rnorm / r0, "Newton diverges",
                                     chord_steps=chords)

@@ -148,13 +148,36 @@ def test_residual_floor_keeps_the_state(seed_square):
         strict = model.newton(maxit=30)
         d_strict = measure(model).shape.deform
     finally:
-        del model.residual_floor, model.inverses  # the class's again
+        for name in ("residual_floor", "inverses"):  # the class's again
+            model.__dict__.pop(name, None)
         model.gf.vec.FV().NumPy()[:] = before
         model.set_emodulus(5.0)
     assert floor.converged and strict.converged
     assert floor.iterations <= strict.iterations
     assert d_floor == pytest.approx(d_strict, rel=1e-4)
     assert d_strict > measure(model).shape.deform  # softer: more deformed
+
+
+def test_newton_gives_up_when_it_stagnates(seed_square, monkeypatch):
+    """Where every line search ends at its smallest damping (here: the
+    mesh reported folded at every trial), Newton's method gives up after
+    `stagnation_limit` such steps instead of running to maxit"""
+    model, _, _ = seed_square
+    before = model.gf.vec.FV().NumPy().copy()
+    monkeypatch.setattr(model, "min_jacobian", lambda: -1.0)
+    try:
+        model.set_emodulus(4.0)
+        rep = model.newton(maxit=8)
+        assert not rep.converged and "stagnates" in rep.reason
+        assert rep.iterations == square.STAGNATION_LIMIT
+        model.gf.vec.FV().NumPy()[:] = before
+        model.stagnation_limit = 0
+        rep = model.newton(maxit=5)
+        assert not rep.converged and rep.iterations == 5
+    finally:
+        model.__dict__.pop("stagnation_limit", None)
+        model.gf.vec.FV().NumPy()[:] = before
+        model.set_emodulus(5.0)
 
 
 def test_fluid_remeshing_keeps_the_cell(seed_square):
