@@ -92,13 +92,18 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D"]],
                   f"{time.perf_counter() - t0:.0f} |", flush=True)
 
 
+def seed_spec(resolution: str, wall: str) -> "square.MeshSpec3D":
+    """The seed cell's mesh sizes of a preset with a wall sizing"""
+    return dataclasses.replace(
+        square.MeshSpec3D.from_preset(10.0, 7.82, resolution),
+        wall_grading=wall == "graded")
+
+
 def preset_runs(resolutions: list[str], walls: list[str]
                 ) -> list[tuple[str, "square.MeshSpec3D"]]:
     """The seed cell's mesh of each preset with each wall sizing"""
-    return [(f"{res}, wall {wall}", dataclasses.replace(
-        square.MeshSpec3D.from_preset(10.0, 7.82, res),
-        wall_grading=wall == "graded"))
-        for res in resolutions for wall in walls]
+    return [(f"{res}, wall {wall}", seed_spec(res, wall))
+            for res in resolutions for wall in walls]
 
 
 def refined(resolution: str, scales: list[float], sizes: list[str],
@@ -106,9 +111,7 @@ def refined(resolution: str, scales: list[float], sizes: list[str],
     """The preset's mesh with the element `sizes` ("cell": on and in the
     cell, with the wall band; "far"; "gap": the wall band alone)
     multiplied by each of `scales`"""
-    base = dataclasses.replace(
-        square.MeshSpec3D.from_preset(10.0, 7.82, resolution),
-        wall_grading=wall == "graded")
+    base = seed_spec(resolution, wall)
     runs = []
     for f in scales:
         change = {}

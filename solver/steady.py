@@ -57,7 +57,6 @@ def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
 #: it is measured on a whole campaign
 CHORD_CONTRACTION = 0.0
 
-
 #: Newton steps of the flow-only solve around a fixed shape
 #: (:meth:`SteadyFSI.solve_flow`), and of its Stokes start (linear: one
 #: step, the others only if round-off leaves it short of the tolerance)
