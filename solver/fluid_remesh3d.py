@@ -161,6 +161,16 @@ def vertex_positions(model) -> np.ndarray:
     pts = np.array([v.point for v in mesh.vertices])
     disp = np.array([vec[list(d.space.GetDofNrs(ng.NodeId(ng.VERTEX, i)))]
                      for i in range(mesh.nv)])
+    if getattr(model, "slides", False):
+        # the wall's vertices slide along the flow
+        slide = model.gf.components[5]
+        on_wall = np.zeros(mesh.nv, dtype=bool)
+        for el in mesh.Elements(ng.BND):
+            if el.mat == "wall":
+                on_wall[[v.nr for v in el.vertices]] = True
+        idx = np.flatnonzero(on_wall)
+        disp[idx, 0] += np.asarray(slide(mesh(pts[idx, 0], pts[idx, 1],
+                                              pts[idx, 2]))).reshape(-1, 3)[:, 0]
     return pts + disp
 
 
@@ -637,10 +647,10 @@ def set_p2_nodal(gf, vertex_values: dict[int, np.ndarray],
 
 
 def inverse_motion(model, x: np.ndarray) -> np.ndarray:
-    """Points y of the model's mesh with ``y + d(y) = x`` (Newton)"""
+    """Points y of the model's mesh with ``y + d(y) = x`` (Newton), d
+    the mesh motion"""
     import ngsolve as ng
-    d = model.gf.components[2]
-    cf = ng.CF((d, ng.Grad(d)))
+    cf = ng.CF(model.mesh_motion())
     a, L = model.spec.half_width, model.spec.half_length
     eps = 1e-12 * a
 

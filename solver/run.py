@@ -276,6 +276,9 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
         raise ValueError(f"Young's moduli must be positive, got {emoduli}")
     min_step = checked_min_step(min_step)
     options = {"min_step": min_step, "chord_contraction": contraction}
+    if scene.geometry == "square":
+        from .square import WALL_SLIP
+        options["wall_slip"] = WALL_SLIP
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()

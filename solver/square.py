@@ -87,6 +87,14 @@ RESIDUAL_FLOOR = 1e-6
 #: these retries (session 14)
 STAGNATION_LIMIT = 3
 
+#: The fluid mesh slides along the wall in the flow direction: the mesh
+#: motion is ``d + w``, ``w`` an extra field whose only unknowns are the
+#: axial displacements of the wall's nodes (:func:`wall_slide_space`),
+#: moved by the mesh extension alone (the fluid's equations are tested
+#: with ``v + e``, not with ``w``: the wall's shear force does not load
+#: the mesh); eighth domain only
+WALL_SLIP = True
+
 
 def velocity_space(mesh, order: int = 2, moving: str = "interface"):
     """P2 velocity with no slip on the walls, the inlet and `moving`
@@ -126,6 +134,22 @@ def pressure_freedofs(X, velocity: int = 0, pressure: int = 1):
     for d in np.flatnonzero(~coupled):
         free[offset + int(d)] = False
     return free
+
+
+def wall_slide_space(mesh, order: int = 2):
+    """The axial displacement of the fluid mesh's wall nodes: a VectorH1
+    space on the fluid compressed to the x dofs on the wall (not on the
+    inlet or outlet, where the mesh is held)"""
+    import ngsolve as ng
+    full = ng.VectorH1(mesh, order=order, definedon="fluid")
+    held = ng.VectorH1(mesh, order=order, definedon="fluid",
+                       dirichletx="inlet|outlet")
+    on_wall = ng.VectorH1(mesh, order=order, definedon="fluid",
+                          dirichletx="wall")
+    # the x dofs on the wall, not on the inlet or outlet (unused dofs are
+    # in neither space's free dofs)
+    active = ~on_wall.FreeDofs() & held.FreeDofs()
+    return ng.Compress(full, active_dofs=active)
 
 
 def mirror_penalty(u, v, mesh, viscosity):
@@ -341,7 +365,12 @@ class SquareFSI(SteadyFSI):
             dirichletz="wall|inlet|outlet|mirror_z")
         Ps = ng.H1(mesh, order=order - 1, definedon="cell")
         N = ng.NumberSpace(mesh)
-        self.X = ng.FESpace([V, Pf, D, Ps, N])
+        spaces = [V, Pf, D, Ps, N]
+        #: the wall's axial slide is a sixth component (None: held)
+        self.slides = WALL_SLIP and domain == "eighth"
+        if self.slides:
+            spaces.append(wall_slide_space(mesh, order))
+        self.X = ng.FESpace(spaces)
         self.gf = ng.GridFunction(self.X)
         self.lift = ng.GridFunction(V)  # e_x on the interface
         self.lift.Set(ng.CF((1, 0, 0)),
@@ -357,9 +386,12 @@ class SquareFSI(SteadyFSI):
         ng = self.ng
         mesh = self.mesh
         sc = self.scene
-        (u, p, d, ps, U), (v, q, e, qs, W) = self.X.TnT()
+        trial, test = self.X.TnT()
+        (u, p, d, ps, U), (v, q, e, qs, W) = trial[:5], test[:5]
         I3 = ng.Id(3)
-        F = I3 + ng.Grad(d)
+        # the fluid mesh's motion: d, plus the wall's slide
+        dm = d + trial[5] if self.slides else d
+        F = I3 + ng.Grad(dm)
         J = ng.Det(F)
         Finv = ng.Inv(F)
         gu = (ng.Grad(u) + U * ng.Grad(self.lift)) * Finv
@@ -429,6 +461,15 @@ class SquareFSI(SteadyFSI):
         self.gf.components[0].vec[:] = 0
         set_inflow(self.gf.components[0], flow, self.multiplicity)
         self._p_out.Set(-flow.pressure_gradient * self.spec.half_length)
+
+    def mesh_motion(self):
+        """The mesh motion (the displacement, plus the wall's slide) and
+        its gradient"""
+        d = self.gf.components[2]
+        if not self.slides:
+            return d, self.ng.Grad(d)
+        w = self.gf.components[5]
+        return d + w, self.ng.Grad(d) + self.ng.Grad(w)
 
     def newton(self, *args, **kwargs):
         """Newton's method of :class:`SteadyFSI` on the free dofs without

@@ -444,6 +444,13 @@ class SteadyFSI:
         return self.mesh.MapToAllElements(ng.IntegrationRule(kind, 4),
                                           ng.VOL)
 
+    def mesh_motion(self):
+        """The mesh motion of the current state, the displacement from
+        this mesh's points (on the cell the cell's displacement), and its
+        gradient (CoefficientFunctions)"""
+        d = self.gf.components[2]
+        return d, self.ng.Grad(d)
+
     def mesh_quality(self) -> dict:
         """Distortion of the mesh motion ``I + grad d`` since the last mesh
 
@@ -457,8 +464,7 @@ class SteadyFSI:
         """
         ng = self.ng
         dim = self.mesh.dim
-        d = self.gf.components[2]
-        F = ng.Id(dim) + ng.Grad(d)
+        F = ng.Id(dim) + self.mesh_motion()[1]
         J = ng.Det(F)
         pts = self._points()
         mats = self.mesh.GetMaterials()
@@ -476,7 +482,6 @@ class SteadyFSI:
         """Smallest det(grad x) of the fluid mesh motion (quadrature points)
         """
         ng = self.ng
-        d = self.gf.components[2]
-        J = ng.Det(ng.Id(self.mesh.dim) + ng.Grad(d))
+        J = ng.Det(ng.Id(self.mesh.dim) + self.mesh_motion()[1])
         vals = J(self._points())
         return float(np.min(vals))

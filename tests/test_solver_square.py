@@ -180,6 +180,42 @@ def test_newton_gives_up_when_it_stagnates(seed_square, monkeypatch):
         model.set_emodulus(5.0)
 
 
+def test_wall_slip_keeps_the_fluid_mesh_valid(seed_square, monkeypatch):
+    """The fluid mesh slides along the wall (:data:`square.WALL_SLIP`):
+    the wall's nodes stay on the wall and move along the flow with the
+    cell's dragged surface, the mesh is less distorted than one held at
+    the wall, the state (a different discretisation of the same problem)
+    close to it"""
+    from dclab_hyperlut.solver.fluid_remesh3d import vertex_positions
+    from dclab_hyperlut.solver.square import SquareFSI, measure
+    model, _, soft = seed_square
+    monkeypatch.setattr(square, "WALL_SLIP", not model.slides)
+    other = SquareFSI(Scene(geometry="square", emodulus=1000.0,
+                            resolution="coarse"))
+    assert other.stiff_start().converged
+    other.set_emodulus(5.0)
+    assert other.newton(maxit=30).converged
+    slides, held = (model, other) if model.slides else (other, model)
+    # the wall's nodes: on the wall, held at the inlet and outlet, moved
+    # backwards next to the cell (measured -0.42 um at most)
+    a, L = slides.spec.half_width, slides.spec.half_length
+    x = vertex_positions(slides)
+    x0 = np.array([v.point for v in slides.mesh.vertices])
+    wall = np.abs(x0[:, 1] - a) < 1e-9 * a
+    assert np.all(np.abs(x[wall, 1] - a) < 1e-12 * a)
+    shift = x[wall, 0] - x0[wall, 0]
+    ends = np.abs(np.abs(x0[wall, 0]) - L) < 1e-9 * L
+    assert np.all(shift[ends] == 0.0)
+    assert -1.0 < shift.min() < -0.05
+    # less distorted (measured: smallest Jacobian 0.846 against 0.806)
+    assert slides.min_jacobian() > held.min_jacobian() + 0.02
+    # the same D within the coarse preset's error (measured 0.3 %)
+    d_slide = measure(slides).shape.deform
+    d_held = measure(held).shape.deform
+    assert d_slide == pytest.approx(d_held, rel=0.02)
+    assert measure(model).shape.deform == soft.shape.deform
+
+
 def test_fluid_remeshing_keeps_the_cell(seed_square):
     """Remeshing the fluid alone (the eighth): the cell's elements and
     state are carried over exactly, the re-solved D differs by the
