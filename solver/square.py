@@ -296,8 +296,9 @@ class SquareFSI(SteadyFSI):
     coordinates on one symmetric part of the channel (:mod:`.mesh3d`):
     P2/P1 Taylor-Hood fluid in the lab frame pulled back with
     ``F = I + grad d``, the mesh motion a barrier extension of the cell's
-    displacement, an incompressible neo-Hookean (or Saint
-    Venant-Kirchhoff) cell with a continuous P1 pressure, the cell speed
+    displacement (sliding along the wall, :data:`WALL_SLIP`), an
+    incompressible neo-Hookean (or Saint Venant-Kirchhoff) cell with a
+    continuous P1 pressure, the cell speed
     U fixed by zero mean axial displacement of the cell. The diagonal
     mirror holds ``u . n = d . n = 0`` by penalties
     (:data:`MIRROR_PENALTY`). Without remeshing the fluid mesh tangles at
@@ -366,7 +367,8 @@ class SquareFSI(SteadyFSI):
         Ps = ng.H1(mesh, order=order - 1, definedon="cell")
         N = ng.NumberSpace(mesh)
         spaces = [V, Pf, D, Ps, N]
-        #: the wall's axial slide is a sixth component (None: held)
+        #: the wall's axial slide is a sixth component (False: the mesh
+        #: is held at the wall)
         self.slides = WALL_SLIP and domain == "eighth"
         if self.slides:
             spaces.append(wall_slide_space(mesh, order))
@@ -599,8 +601,8 @@ def surface_stresses(model: SquareFSI, n_theta: int = 80,
     N = np.column_stack([np.cos(T), np.sin(T) * np.cos(P),
                          np.sin(T) * np.sin(P)])
     dA0 = r**2 * np.sin(T) * (np.pi / n_theta) * (np.pi / 4 / n_phi)
-    u, p, d = (model.gf.components[k] for k in range(3))
-    F = ng.Id(3) + ng.Grad(d)
+    u, p = model.gf.components[0], model.gf.components[1]
+    F = ng.Id(3) + model.mesh_motion()[1]
     Finv = ng.Inv(F)
     gu = (ng.Grad(u) + model.speed() * ng.Grad(model.lift)) * Finv
     Du = 0.5 * (gu + gu.trans)
