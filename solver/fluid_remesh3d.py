@@ -151,26 +151,26 @@ class CellTopology3D:
                       for k, v in faces.items()}
 
 
+def vertex_values(gf) -> np.ndarray:
+    """Values (nv, 3) of a vector H1 field at the mesh's vertices (its
+    vertex dofs are its nodal values; 0 where a component has no dof, as
+    in a compressed space)"""
+    import ngsolve as ng
+    vec = gf.vec.FV().NumPy()
+    out = np.zeros((gf.space.mesh.nv, 3))
+    for i in range(len(out)):
+        dofs = np.array(gf.space.GetDofNrs(ng.NodeId(ng.VERTEX, i)))
+        out[i, dofs >= 0] = vec[dofs[dofs >= 0]]
+    return out
+
+
 def vertex_positions(model) -> np.ndarray:
     """Current positions (nv, 3) of all mesh vertices: the mesh point
-    plus the displacement (its vertex dofs are its nodal values) [µm]"""
-    import ngsolve as ng
-    mesh = model.mesh
-    d = model.gf.components[2]
-    vec = d.vec.FV().NumPy()
-    pts = np.array([v.point for v in mesh.vertices])
-    disp = np.array([vec[list(d.space.GetDofNrs(ng.NodeId(ng.VERTEX, i)))]
-                     for i in range(mesh.nv)])
+    plus the mesh motion (the displacement, and the wall's slide) [µm]"""
+    pts = np.array([v.point for v in model.mesh.vertices])
+    disp = vertex_values(model.gf.components[2])
     if getattr(model, "slides", False):
-        # the wall's vertices slide along the flow
-        slide = model.gf.components[5]
-        on_wall = np.zeros(mesh.nv, dtype=bool)
-        for el in mesh.Elements(ng.BND):
-            if el.mat == "wall":
-                on_wall[[v.nr for v in el.vertices]] = True
-        idx = np.flatnonzero(on_wall)
-        disp[idx, 0] += np.asarray(slide(mesh(pts[idx, 0], pts[idx, 1],
-                                              pts[idx, 2]))).reshape(-1, 3)[:, 0]
+        disp += vertex_values(model.gf.components[5])
     return pts + disp
 
 
