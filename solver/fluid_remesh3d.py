@@ -76,7 +76,7 @@ _TET_VERTICES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0),
 _TRIG_VERTICES = ((1.0, 0.0), (0.0, 1.0), (0.0, 0.0))
 
 #: Local vertex pairs of a tetrahedron's edges (this module's order)
-_TET_EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+TET_EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 
 #: Largest segment of a mirror plane's 2D geometry as a multiple of its
 #: length (netgen must not split it)
@@ -92,18 +92,12 @@ GRADING = 0.3
 #: segments' maxh, 1.5 to 3 times their length, did not matter)
 MIRROR_GRADINGS = (0.3, 1.0, 0.5, 0.2, 0.7, 0.4)
 
-#: Bisect the cell's strongly bent interface edges when remeshing
-#: (:mod:`.cell_refine3d`)
-REFINE_BENT_EDGES = False
-
-#: Re-centre the interface edges' midpoint nodes on their curves when
-#: remeshing (:func:`.cell_refine3d.centre_midpoints`)
-CENTRE_MIDPOINTS = False
-
-#: With :data:`REFINE_BENT_EDGES`, the cell's section edges in a mirror
-#: plane that netgen splits are bisected, and the plane meshed again, up
-#: to this many times
-MIRROR_REFINEMENTS = 4
+#: Move the midpoint nodes of the cell's interface edges to the middle
+#: of their curves when remeshing (:mod:`.midpoint_centring`; medium
+#: seed cell, session 16: the fresh fluid mesh at 1.5 kPa starts at a
+#: smallest Jacobian of 0.78 instead of 0.54, D moves by -0.08 %, and the
+#: continuation reaches 1.2 kPa instead of stalling at 1.305)
+CENTRE_MIDPOINTS = True
 
 #: Tolerance of "on a plane" relative to the channel's half width
 PLANE_TOL = 1e-7
@@ -145,8 +139,14 @@ class CellTopology3D:
 
     def __init__(self, mesh):
         import ngsolve as ng
-        self.element_nrs, tets = cell_elements(mesh)
-        self._set_tets(tets)
+        self.element_nrs, self.tets = cell_elements(mesh)
+        self.vertices = np.unique(self.tets)
+        #: sorted vertex triple of each cell face -> opposite vertex
+        self.opposite = {}
+        for tet in self.tets:
+            for k in range(4):
+                tri = tuple(sorted(np.delete(tet, k).tolist()))
+                self.opposite[tri] = int(tet[k])
         faces: dict[str, list] = {"interface": [], "mirror_z": [],
                                   "mirror_d": []}
         for el in mesh.Elements(ng.BND):
@@ -157,35 +157,14 @@ class CellTopology3D:
         self.faces = {k: np.array(v, dtype=int).reshape(-1, 3)
                       for k, v in faces.items()}
 
-    def _set_tets(self, tets: np.ndarray) -> None:
-        self.tets = tets
-        self.vertices = np.unique(self.tets)
-        #: sorted vertex triple of each cell face -> opposite vertex
-        self.opposite = {}
-        for tet in self.tets:
-            for k in range(4):
-                tri = tuple(sorted(np.delete(tet, k).tolist()))
-                self.opposite[tri] = int(tet[k])
 
-    def refined(self, tets: np.ndarray,
-                faces: dict[str, np.ndarray]) -> "CellTopology3D":
-        """The topology of a refinement of this cell (tetrahedra and
-        boundary faces with vertex numbers of the old mesh and new
-        ones); it has no element numbers"""
-        new = object.__new__(type(self))
-        new.element_nrs = None
-        new._set_tets(tets)
-        new.faces = faces
-        return new
-
-
-def vertex_values(gf, components: int = 3) -> np.ndarray:
-    """Values (nv, components) of an H1 field at the mesh's vertices (its
+def vertex_values(gf) -> np.ndarray:
+    """Values (nv, 3) of a vector H1 field at the mesh's vertices (its
     vertex dofs are its nodal values; 0 where a component has no dof, as
     in a compressed space)"""
     import ngsolve as ng
     vec = gf.vec.FV().NumPy()
-    out = np.zeros((gf.space.mesh.nv, components))
+    out = np.zeros((gf.space.mesh.nv, 3))
     for i in range(len(out)):
         dofs = np.array(gf.space.GetDofNrs(ng.NodeId(ng.VERTEX, i)))
         out[i, dofs >= 0] = vec[dofs[dofs >= 0]]
@@ -205,13 +184,13 @@ def vertex_positions(model) -> np.ndarray:
 def cell_nodal_values(model, topo: CellTopology3D) -> dict[str, np.ndarray]:
     """The cell's current (``x``) and stress-free (``X``) positions on each
     of its elements, nodal P2: (M, 10, 3) at the element's vertices and
-    the midpoints of the edges :data:`_TET_EDGES` [µm]"""
+    the midpoints of the edges :data:`TET_EDGES` [µm]"""
     import ngsolve as ng
     mesh = model.mesh
     d = model.gf.components[2]
     ref = getattr(model, "reference_map", None)
     pts = [np.array(p) for p in _TET_VERTICES]
-    pts += [0.5 * (pts[i] + pts[j]) for i, j in _TET_EDGES]
+    pts += [0.5 * (pts[i] + pts[j]) for i, j in TET_EDGES]
     ir = ng.IntegrationRule([tuple(p) for p in pts], [1.0] * 10)
     mp = mesh.MapToAllElements(ir, ng.VOL)
     pos = np.asarray(ng.CF((ng.x, ng.y, ng.z))(mp)).reshape(-1, 10, 3)
@@ -282,22 +261,11 @@ def mirror_mesh(loop_xy: np.ndarray, maxh: float,
         logger.info("mirror plane at grading %g: %d fixed edges split",
                     grading, len(bad))
     raise SplitEdges(f"netgen split fixed edges {bad} of a mirror plane at "
-                     f"every grading of {MIRROR_GRADINGS}", bad)
+                     f"every grading of {MIRROR_GRADINGS}")
 
 
 class SplitEdges(RuntimeError):
-    """Netgen split boundary edges of a planar region that must stay
-
-    Attributes
-    ----------
-    edges
-        The edges: polygon edge numbers (:func:`mirror_mesh`), or vertex
-        number pairs of the mesh (:class:`FluidSurface`)
-    """
-
-    def __init__(self, message: str, edges: list):
-        super().__init__(message)
-        self.edges = edges
+    """Netgen split boundary edges of a planar region that must stay"""
 
 
 def mirror_mesh_graded(loop_xy: np.ndarray, maxh: float,
@@ -442,8 +410,7 @@ class FluidSurface:
         plane's triangles there are split)
     """
 
-    def __init__(self, model, topo: CellTopology3D, x_vertex: np.ndarray,
-                 bisections: tuple = ()):
+    def __init__(self, model, topo: CellTopology3D, x_vertex: np.ndarray):
         import ngsolve as ng
         mesh = model.mesh
         spec = model.spec
@@ -455,16 +422,8 @@ class FluidSurface:
             tri = [v.nr for v in el.vertices]
             if el.mat in outer:
                 outer[el.mat].append(tri)
-            elif el.mat in mirror:
+            elif el.mat in mirror and tuple(sorted(tri)) not in cell_faces:
                 mirror[el.mat].append(tri)
-        # the cell's edges bisected since the mesh was made (the cell's
-        # section in a mirror plane, :mod:`.cell_refine3d`)
-        for u, w, m in bisections:
-            for name in mirror:
-                mirror[name] = split_triangles(mirror[name], u, w, [m])
-        for name in mirror:
-            mirror[name] = [t for t in mirror[name]
-                            if tuple(sorted(t)) not in cell_faces]
         points: list[np.ndarray] = []
         self.old_index: dict[int, int] = {}
 
@@ -505,14 +464,7 @@ class FluidSurface:
             nxt = np.roll(loop, -1)
             on_axis = np.abs(xy[:, 1]) < PLANE_TOL * a
             cell = [(u < ncell and w < ncell) for u, w in zip(loop, nxt)]
-            try:
-                pts2, tri2, splits = mirror_mesh(xy, spec.h_far,
-                                                 np.array(cell))
-            except SplitEdges as exc:
-                inv = {i: v for v, i in self.old_index.items()}
-                raise SplitEdges(str(exc), [
-                    (inv[loop[k]], inv[loop[(k + 1) % len(loop)]])
-                    for k in exc.edges]) from exc
+            pts2, tri2, splits = mirror_mesh(xy, spec.h_far, np.array(cell))
             ids = list(loop)
             for p in pts2[len(loop):]:
                 ids.append(len(points))
@@ -734,16 +686,13 @@ def inverse_motion(model, x: np.ndarray) -> np.ndarray:
     return y
 
 
-def transfer_flow(old, new, surface: FluidSurface,
-                  interface_pressure: np.ndarray) -> None:
+def transfer_flow(old, new, surface: FluidSurface) -> None:
     """The flow of `old` as initial guess on `new` (same physics)
 
     Velocity (P2: at the new fluid vertices and edge midpoints) and fluid
     pressure (P1: at the vertices) evaluated in the current configuration
     through the inverse mesh motion of `old`; the interface vertices keep
-    their old pressure (`interface_pressure`, by the vertex numbers of
-    :attr:`FluidSurface.old_index`); the Dirichlet values of `new` are
-    kept.
+    their old pressure; the Dirichlet values of `new` are kept.
     """
     import ngsolve as ng
     from scipy.spatial import cKDTree
@@ -777,11 +726,14 @@ def transfer_flow(old, new, surface: FluidSurface,
     # the interface vertices (the cell's, numbered first): their old
     # pressure, at the same material point
     back = {i: v for v, i in surface.old_index.items()}
+    P_old = comp[1]
     n_cell_vertices = len({v.nr for el in mesh.Elements(ng.VOL)
                            if el.mat == "cell" for v in el.vertices})
     for k, v in enumerate(verts):
         if v < n_cell_vertices:
-            p[k] = interface_pressure[back[v]]
+            dofs = list(P_old.space.GetDofNrs(ng.NodeId(ng.VERTEX,
+                                                        back[v])))
+            p[k] = P_old.vec.FV().NumPy()[dofs[0]]
     ugf = new.gf.components[0]
     free = ugf.space.FreeDofs()
     keep = ugf.vec.FV().NumPy().copy()
@@ -834,35 +786,8 @@ def extend_into_fluid(model) -> None:
     d.vec.data -= sparse_inverse(a.mat, free, model.inverses) * res
 
 
-def _refined(topo: CellTopology3D, nodal: dict, x_vertex: np.ndarray,
-             orig: np.ndarray, pressures: dict, more: list):
-    """The cell with its bent interface edges and the edges `more`
-    bisected (:mod:`.cell_refine3d`): topology, nodal fields, vertex
-    positions (current and in the mesh), vertex pressures, and the
-    bisections"""
-    from .cell_refine3d import CellRefinement, bent_edges
-    edges = bent_edges(topo.tets, nodal["x"], topo.faces["interface"])
-    edges += more
-    if not edges:
-        return topo, nodal, x_vertex, orig, pressures, []
-    data = {"orig": orig, **pressures}
-    ref = CellRefinement(topo.tets, nodal, topo.faces, data, len(x_vertex))
-    for a, b in edges:
-        ref.bisect(a, b)
-    tets, nodal, faces, data = ref.arrays()
-    logger.debug("bisected %d cell edges (%d bent)", len(ref.bisections),
-                 len(edges))
-    pressures = {k: data[k] for k in pressures}
-    # the new vertices' current positions: the P2 field there
-    x_new = np.concatenate([x_vertex, np.zeros((ref.nv - len(x_vertex), 3))])
-    fresh = tets >= len(x_vertex)
-    x_new[tets[fresh]] = nodal["x"][:, :4][fresh]
-    return (topo.refined(tets, faces), nodal, x_new, data["orig"],
-            pressures, ref.bisections)
-
-
 def remesh_fluid(model, solve: bool = True, smooth: bool = True,
-                 refine: bool | None = None, centre: bool | None = None):
+                 centre: bool | None = None):
     """A new model on a mesh of the current configuration of `model`,
     the cell's elements kept (see the module docstring)
 
@@ -875,15 +800,11 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
         Spread the interface's curvature into the fluid's displacement
         (:func:`extend_into_fluid`) instead of leaving it to the fluid
         elements at the interface
-    refine
-        Bisect the cell's interface edges that bend more than
-        :data:`.cell_refine3d.BENT_EDGE_OFFSET` first (default
-        :data:`REFINE_BENT_EDGES`)
     centre
         Move the midpoint nodes of the interface's edges to the middle of
-        their curves (:func:`.cell_refine3d.centre_midpoints`; default
-        :data:`CENTRE_MIDPOINTS`): the transfer is then exact up to the
-        curves' P2 interpolation error
+        their curves first (:func:`.midpoint_centring.centre_midpoints`;
+        default :data:`CENTRE_MIDPOINTS`): the cell's state is then
+        carried over up to the curves' P2 interpolation error
 
     Returns
     -------
@@ -894,48 +815,28 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
     """
     import ngsolve as ng
     from .square import SquareFSI
-    refine = REFINE_BENT_EDGES if refine is None else refine
-    centre = CENTRE_MIDPOINTS if centre is None else centre
     if model.domain != "eighth":
         raise NotImplementedError("fluid remeshing of the eighth channel "
                                   "only (mirror planes z = 0 and y = z)")
     t0 = time.perf_counter()
+    centre = CENTRE_MIDPOINTS if centre is None else centre
     topo = CellTopology3D(model.mesh)
     nodal = cell_nodal_values(model, topo)
-    x_vertex = vertex_positions(model)
-    orig = np.array([v.point for v in model.mesh.vertices])
-    pressures = {"solid": vertex_values(model.gf.components[3], 1)[:, 0],
-                 "fluid": vertex_values(model.gf.components[1], 1)[:, 0]}
-    a = model.spec.half_width
-    cell = (topo, nodal, x_vertex, orig, pressures, [])
-    more: list = []  # the cell's edges netgen splits in a mirror plane
-    for attempt in range(MIRROR_REFINEMENTS + 1):
-        if refine:
-            cell = _refined(topo, nodal, x_vertex, orig, pressures, more)
-        topo_new, nodal_new, x_new, orig_new, p_new, bisections = cell
-        x_true = x_new.copy()
-        x_mesh = x_new.copy()
-        # the mesh's vertices on the mirror planes exactly on them (the
-        # diagonal mirror holds d.n = 0 by a penalty only: the leak stays
-        # in the cell's new displacement)
-        on_d = on_plane(orig_new, "mirror_d", a)
-        n_d = _PLANES["mirror_d"][0]
-        x_mesh[on_d] -= np.outer(x_mesh[on_d] @ n_d, n_d)
-        x_mesh[on_plane(orig_new, "mirror_z", a), 2] = 0.0
-        try:
-            surface = FluidSurface(model, topo_new, x_mesh, bisections)
-            break
-        except SplitEdges as exc:
-            if not refine or attempt == MIRROR_REFINEMENTS:
-                raise
-            # bisected, the edges are shorter than netgen's sizes there
-            more += exc.edges
-            logger.debug("netgen splits the cell's edges %s: bisected",
-                         exc.edges)
-    topo, nodal, pressures = topo_new, nodal_new, p_new
     if centre:
-        from .cell_refine3d import centre_midpoints
+        from .midpoint_centring import centre_midpoints
         nodal = centre_midpoints(topo.tets, nodal, topo.faces["interface"])
+    x_vertex = vertex_positions(model)
+    x_true = x_vertex.copy()
+    a = model.spec.half_width
+    # the mesh's vertices on the mirror planes exactly on them (the
+    # diagonal mirror holds d.n = 0 by a penalty only: the leak stays in
+    # the cell's new displacement)
+    orig = np.array([v.point for v in model.mesh.vertices])
+    on_d = on_plane(orig, "mirror_d", a)
+    n_d = _PLANES["mirror_d"][0]
+    x_vertex[on_d] -= np.outer(x_vertex[on_d] @ n_d, n_d)
+    x_vertex[on_plane(orig, "mirror_z", a), 2] = 0.0
+    surface = FluidSurface(model, topo, x_vertex)
     t1 = time.perf_counter()
     fpts, ftets = fluid_volume_mesh(surface, model.spec.h_far)
     t2 = time.perf_counter()
@@ -952,7 +853,7 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
             # are projected onto the plane): the penalty's reaction,
             # 1e8 mu / h (d.n), is kept
             d_vert[v] = x_true[int(tet[j])] - fpts[v]
-        for k, (i, j) in enumerate(_TET_EDGES):
+        for k, (i, j) in enumerate(TET_EDGES):
             key = (min(nt[i], nt[j]), max(nt[i], nt[j]))
             X_edge[key] = Xv[4 + k]
             straight = 0.5 * (fpts[nt[i]] + fpts[nt[j]])
@@ -969,21 +870,21 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
     d_new = new.gf.components[2]
     set_p2_nodal(d_new, d_vert, d_edge, shape_mid)
     # the solid pressure, vertex by vertex
-    ps_new = new.gf.components[3]
-    pn = ps_new.vec.FV().NumPy()
+    ps_old, ps_new = model.gf.components[3], new.gf.components[3]
+    po, pn = ps_old.vec.FV().NumPy(), ps_new.vec.FV().NumPy()
     for v in topo.vertices:
+        src = list(ps_old.space.GetDofNrs(ng.NodeId(ng.VERTEX, int(v))))
         dst = list(ps_new.space.GetDofNrs(ng.NodeId(ng.VERTEX,
                                                     new_nr[int(v)])))
-        pn[dst] = pressures["solid"][int(v)]
+        pn[dst] = po[src]
     j_straight = new.min_jacobian()
     if smooth:
         extend_into_fluid(new)
-    transfer_flow(model, new, surface, pressures["fluid"])
+    transfer_flow(model, new, surface)
     t3 = time.perf_counter()
     new.remesh_info = {
         "ne": mesh.ne, "nv": mesh.nv, "ndof": new.X.ndof,
         "cell_vertices": ncell, "fluid_tets": len(ftets),
-        "bisections": len(bisections),
         "mirror_min_angle": surface.quality,
         "outer_splits": surface.outer_splits,
         "axis_points": surface.axis_points,

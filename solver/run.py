@@ -277,8 +277,10 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
     min_step = checked_min_step(min_step)
     options = {"min_step": min_step, "chord_contraction": contraction}
     if scene.geometry == "square":
+        from .fluid_remesh3d import CENTRE_MIDPOINTS
         from .square import WALL_SLIP
         options["wall_slip"] = WALL_SLIP
+        options["centre_midpoints"] = CENTRE_MIDPOINTS
     ng.SetNumThreads(num_threads)
     t0 = time.perf_counter()
     versions = _versions()

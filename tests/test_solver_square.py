@@ -223,7 +223,7 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid
     from dclab_hyperlut.solver.square import measure
     model, _, soft = seed_square
-    new = remesh_fluid(model)
+    new = remesh_fluid(model, centre=False)
     moved = measure(new).shape
     print("transferred: D", moved.deform / soft.shape.deform - 1, "volume",
           moved.volume / soft.shape.volume - 1)
@@ -246,6 +246,42 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     # the old model is left as it was
     assert measure(model).shape.deform == pytest.approx(soft.shape.deform,
                                                         rel=1e-12)
+
+
+def test_fluid_remeshing_centres_the_interface_edges(seed_square):
+    """Remeshing with the interface edges' midpoint nodes moved to the
+    middle of their curves: a fresh fluid mesh closer to straight, the
+    cell's state carried over up to the curves' interpolation error, the
+    re-solved D that of the exact transfer"""
+    from dclab_hyperlut.solver.fluid_remesh3d import (CellTopology3D,
+                                                      cell_nodal_values,
+                                                      remesh_fluid)
+    from dclab_hyperlut.solver.midpoint_centring import edge_offsets
+    from dclab_hyperlut.solver.square import measure
+    model, _, soft = seed_square
+    exact = remesh_fluid(model, centre=False)
+    new = remesh_fluid(model, centre=True)
+    # the fluid next to the cell's edges (measured on the coarse seed at
+    # 5 kPa, smallest mesh Jacobian after the flow's re-solve: 0.709
+    # against 0.677; medium, 1.5 kPa: 0.778 against 0.539)
+    assert new.min_jacobian() > exact.min_jacobian() + 0.01
+    topo = CellTopology3D(new.mesh)
+    offsets = edge_offsets(topo.tets, cell_nodal_values(new, topo)["x"],
+                           topo.faces["interface"])
+    moved = measure(new).shape
+    print("centred: J", new.min_jacobian(), "against", exact.min_jacobian(),
+          "volume", moved.volume / soft.shape.volume - 1, "largest offset",
+          offsets.max())
+    # the curves' P2 interpolation error (measured: volume -1.1e-6)
+    assert moved.volume == pytest.approx(soft.shape.volume, rel=1e-5)
+    assert moved.deform == pytest.approx(soft.shape.deform, rel=1e-2)
+    for m in (exact, new):
+        rep = m.newton(maxit=30)
+        assert rep.converged and rep.iterations <= 8
+    d_new, d_exact = measure(new).shape.deform, measure(exact).shape.deform
+    print("D centred / exact transfer", d_new / d_exact)
+    # measured 0.99959 (medium, 1.5 kPa: 0.9992)
+    assert d_new == pytest.approx(d_exact, rel=2e-3)
 
 
 def test_square_continuation_remeshes(monkeypatch, seed_square):
