@@ -1,0 +1,69 @@
+"""The seed cell's continuation in the square channel, against the
+reference's own runs of the cell (docs/square.md)
+
+Runs :func:`dclab_hyperlut.solver.run.continuation` for the seed cell
+(r = 7.82 um, default scene) through the given moduli, with the fluid
+remeshing's midpoint centring on or off
+(:data:`.fluid_remesh3d.CENTRE_MIDPOINTS`), and prints per modulus D,
+the area, the smallest mesh Jacobian, the remeshings and the time,
+with HE-3D-FEM-22's own run of the cell (``reference_runs.py``).
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/square_seed_continuation.py \\
+        --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre]
+
+Medium, 1 process: about 25 minutes to 1.2 kPa.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+from dclab.features.emodulus import load_lut
+
+from reference_runs import GRIDS, reference_run
+
+SEED_RADIUS = 7.82  # [um]
+
+
+def main() -> None:
+    from dclab_hyperlut.solver import fluid_remesh3d
+    from dclab_hyperlut.solver.run import continuation
+    from dclab_hyperlut.solver.scene import Scene
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", default="medium")
+    ap.add_argument("--radius", type=float, default=SEED_RADIUS)
+    ap.add_argument("--emoduli", type=float, nargs="+",
+                    default=[3, 2, 1.5, 1.2, 1.0])
+    ap.add_argument("--min-step", type=float, default=0.02)
+    ap.add_argument("--no-centre", action="store_true",
+                    help="remesh without moving the interface edges' "
+                         "midpoint nodes")
+    args = ap.parse_args()
+    fluid_remesh3d.CENTRE_MIDPOINTS = not args.no_centre
+    lut, _ = load_lut("HE-3D-FEM-22")
+    grid = GRIDS["HE-3D-FEM-22"]
+    scene = Scene(geometry="square", resolution=args.resolution,
+                  radius=args.radius)
+    print("| E [kPa] | D | area [um^2] | D ref | D / D ref | min J | "
+          "remeshings | s | reason |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    t0 = time.perf_counter()
+    for res in continuation(scene, args.emoduli, min_step=args.min_step):
+        e = res.scene["emodulus"]
+        ref = reference_run(lut, args.radius, e, grid)
+        d_ref = f"{ref[1]:.5f}" if ref else "-"
+        if res.converged:
+            ratio = f"{res.deform / ref[1]:.4f}" if ref else "-"
+            row = (f"{res.deform:.5f} | {res.area_um:.2f} | {d_ref} | "
+                   f"{ratio} | {res.min_mesh_jacobian:.2f}")
+        else:
+            row = f"- | - | {d_ref} | - | -"
+        print(f"| {e:g} | {row} | {res.remeshings} | "
+              f"{time.perf_counter() - t0:.0f} | {res.reason} |",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
