@@ -21,8 +21,12 @@ current configuration from
     region (the box edges, the cell's section and the channel axis, its
     fluid vertices at their current positions).
 
-The cell's fields are carried over element by element, exactly: on each
-cell element the current position ``x`` and the stress-free position
+The midpoint nodes of the interface's edges are first moved to the
+middle of their curves (:mod:`.midpoint_centring`,
+:data:`CENTRE_MIDPOINTS`; the cell's state then changes by the curves'
+P2 interpolation error). Otherwise the cell's fields are carried over
+element by element, exactly: on each cell element the current position
+``x`` and the stress-free position
 ``X`` (the reference map of :class:`.square.SquareFSI`) are the same P2
 functions of the element's barycentric coordinates as before (the old
 mesh's curved geometry is P2). The new displacement is zero at the old
