@@ -256,7 +256,8 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     from dclab_hyperlut.solver.fluid_remesh3d import (CellTopology3D,
                                                       cell_nodal_values,
                                                       remesh_fluid)
-    from dclab_hyperlut.solver.midpoint_centring import edge_offsets
+    from dclab_hyperlut.solver.midpoint_centring import (_edge_keys,
+                                                         _edge_nodes)
     from dclab_hyperlut.solver.square import measure
     model, _, soft = seed_square
     exact = remesh_fluid(model, centre=False)
@@ -265,13 +266,22 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     # 5 kPa, smallest mesh Jacobian after the flow's re-solve: 0.709
     # against 0.677; medium, 1.5 kPa: 0.778 against 0.539)
     assert new.min_jacobian() > exact.min_jacobian() + 0.01
-    topo = CellTopology3D(new.mesh)
-    offsets = edge_offsets(topo.tets, cell_nodal_values(new, topo)["x"],
-                           topo.faces["interface"])
+    along = []  # largest offset of a midpoint node along its chord
+    for m in (exact, new):
+        topo = CellTopology3D(m.mesh)
+        el, ed, flip, _ = _edge_keys(topo.tets, topo.faces["interface"])
+        xa, xb, xm = _edge_nodes(cell_nodal_values(m, topo)["x"], el, ed,
+                                 flip)
+        chord = xb - xa
+        along.append(np.max(np.abs(np.einsum(
+            "ki,ki->k", xm - 0.5 * (xa + xb), chord)
+            / np.einsum("ki,ki->k", chord, chord))))
     moved = measure(new).shape
     print("centred: J", new.min_jacobian(), "against", exact.min_jacobian(),
-          "volume", moved.volume / soft.shape.volume - 1, "largest offset",
-          offsets.max())
+          "volume", moved.volume / soft.shape.volume - 1,
+          "largest offset along the chord", along)
+    # measured 0.020 of the edge before, 6e-16 after
+    assert along[0] > 0.01 and along[1] < 1e-9
     # the curves' P2 interpolation error (measured: volume -1.1e-6)
     assert moved.volume == pytest.approx(soft.shape.volume, rel=1e-5)
     assert moved.deform == pytest.approx(soft.shape.deform, rel=1e-2)
