@@ -317,6 +317,15 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
             return NewtonReport(False, 0, float("nan"),
                                 f"linear solve failed: {exc}")
 
+    def valid(rep, on) -> NewtonReport:
+        """`rep`, or a failure when it converged on a degenerate fluid
+        mesh of the model `on` (:data:`MIN_VALID_JACOBIAN`)"""
+        if rep.converged and on.min_jacobian() < MIN_VALID_JACOBIAN:
+            return NewtonReport(False, rep.iterations, rep.residual,
+                                f"converged on a degenerate fluid mesh "
+                                f"(smallest Jacobian {on.min_jacobian():.2f})")
+        return rep
+
     def try_remesh():
         """A fresh mesh of the current state, or None when that fails"""
         if scene.geometry == "square":
@@ -331,12 +340,14 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
             try:
                 new = way(model)
                 start = new.gf.vec.FV().NumPy().copy()
-                rep = new.newton(maxit=20)
+                # re-solved onto a folding fresh mesh: no state to go on
+                # from (the coarse seed cell at 1.5 kPa: 0.03)
+                rep = valid(new.newton(maxit=20), new)
                 if not rep.converged and PSEUDO_TIME:
                     new.gf.vec.FV().NumPy()[:] = start
-                    rep = new.newton(maxit=PSEUDO_TIME_MAXIT,
-                                     patience=PSEUDO_TIME_PATIENCE,
-                                     pseudo_time=PSEUDO_TIME)
+                    rep = valid(new.newton(maxit=PSEUDO_TIME_MAXIT,
+                                           patience=PSEUDO_TIME_PATIENCE,
+                                           pseudo_time=PSEUDO_TIME), new)
             except Exception as exc:
                 logger.debug("%s failed: %s", way.__name__, exc)
                 continue
@@ -475,13 +486,9 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                             patience=PSEUDO_TIME_PATIENCE,
                             pseudo_time=PSEUDO_TIME)
             stats["steps"] += 1
-            if rep.converged and model.min_jacobian() < MIN_VALID_JACOBIAN:
-                # a step too long for the fluid mesh (the retry above can
-                # settle there): not a state to continue or remesh from
-                rep = NewtonReport(False, rep.iterations, rep.residual,
-                                   f"converged on a degenerate fluid mesh "
-                                   f"(smallest Jacobian "
-                                   f"{model.min_jacobian():.2f})")
+            # a step too long for the fluid mesh (the retry above can
+            # settle there): not a state to continue or remesh from
+            rep = valid(rep, model)
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("E %.5g -> %.5g: %s in %d Newton steps (%s), "
                              "mesh quality %s", e_now, e_next,

@@ -439,7 +439,8 @@ class SquareFSI(SteadyFSI):
                           * ng.dx(definedon=mesh.Materials("fluid")))
         a += _compiled(solid) * ng.dx(
             definedon=mesh.Materials("cell"), bonus_intorder=BONUS_INTORDER)
-        a += W * d[0] * ng.dx(definedon=mesh.Materials("cell"))
+        a += W * self._axial_displacement(d) * ng.dx(
+            definedon=mesh.Materials("cell"))
         a += self.pseudo_time_term(d, e) * ng.dx(
             definedon=mesh.Materials("cell"))
         a += self._p_out * v[0] * ng.ds(definedon=mesh.Boundaries("outlet"))
@@ -448,6 +449,23 @@ class SquareFSI(SteadyFSI):
             a += pen_u
             a += mirror_penalty(d, e, mesh, mu)
         self.a = a
+
+    def _axial_displacement(self, d):
+        """The integrand of the cell's mean axial displacement from the
+        stress-free sphere, which the cell speed U holds at zero
+
+        ``d_x`` on the first mesh (the sphere); after a remeshing
+        ``(x + d - X)_x det(grad X)``, the same integral over the sphere.
+        The remeshed cell's own displacement ``d`` carries the curvature
+        of its edges and does not average to zero: held at ``d_x``, the
+        transferred state was off by 0.021 um (coarse seed, 5 kPa; the
+        row's residual 13.5 at 2 kPa) and the coupled re-solve moved the
+        cell by that (D and the speed the same to 1e-5)."""
+        ng = self.ng
+        if self.reference_map is None:
+            return d[0]
+        X = self.reference_map
+        return (d[0] + ng.x - X[0]) * ng.Det(ng.Grad(X))
 
     def set_inflow(self):
         """Developed flow of the fluid (Newtonian at K while the power is

@@ -234,12 +234,26 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     # valid; not near 1: the straight new fluid tets meet the cell's
     # curved faces, the curvature is spread into the fluid (measured 0.67)
     assert new.min_jacobian() > 0.5
+    # the cell's mean axial displacement from the stress-free sphere,
+    # which the cell speed's row holds at zero, is carried over; the new
+    # mesh's own displacement (the curvature on the edges) has a mean
+    ng = new.ng
+    d = new.gf.components[2]
+    cell = new.mesh.Materials("cell")
+    volume = ng.Integrate(ng.CF(1.0), new.mesh, definedon=cell)
+    from_sphere = ng.Integrate(new._axial_displacement(d), new.mesh,
+                               definedon=cell) / volume
+    own = ng.Integrate(d[0], new.mesh, definedon=cell) / volume
+    print("mean axial displacement [um]: from the sphere", from_sphere,
+          "of the new mesh", own)
+    assert abs(from_sphere) < 1e-9 * model.scene.radius
+    assert abs(own) > 1e3 * abs(from_sphere)
     rep = new.newton(maxit=30)
     assert rep.converged and rep.iterations <= 8
     after = measure(new).shape
     print("D after / before", after.deform / soft.shape.deform,
           "Newton", rep.iterations)
-    # measured -1.4 % (coarse): the fluid's new discretisation, within
+    # measured -1.9 % (coarse): the fluid's new discretisation, within
     # the coarse preset's own error (5-10 % in D at 5 kPa, docs/square.md)
     assert after.deform == pytest.approx(soft.shape.deform, rel=0.02)
     assert after.volume == pytest.approx(soft.shape.volume, rel=1e-6)
