@@ -10,6 +10,10 @@ the presets (h halves from preset to preset).
 Usage::
 
     python benchmarks/resolution_table.py --scene 5:5 7.82:2 3.5:1
+    python benchmarks/resolution_table.py --geometry square --scene 7.82:3
+
+The observed order needs presets that halve h: the cylinder's. The
+square channel's cell sizes are r/3, r/5, r/8 (no order printed).
 """
 from __future__ import annotations
 
@@ -27,6 +31,8 @@ def main() -> None:
     ap.add_argument("--scene", nargs="+", default=["5:5", "7.82:2"],
                     help="RADIUS:EMODULUS [um:kPa] of the seed scene")
     ap.add_argument("--presets", nargs="+", default=list(PRESETS))
+    ap.add_argument("--geometry", choices=("cylinder", "square"),
+                    default="cylinder")
     args = ap.parse_args()
     print("| r [um] | E [kPa] | preset | DOFs | s per point | D | "
           "error D | error E | order |")
@@ -35,7 +41,8 @@ def main() -> None:
         radius, emod = map(float, spec.split(":"))
         rows = []
         for preset in args.presets:
-            scene = Scene(radius=radius, emodulus=emod, resolution=preset)
+            scene = Scene(geometry=args.geometry, radius=radius,
+                          emodulus=emod, resolution=preset)
             res = list(continuation(scene, [1.1 * emod, emod]))
             stiff, soft = res
             seconds = stiff.seconds + soft.seconds
@@ -57,7 +64,8 @@ def main() -> None:
                   f"{seconds:.0f} | {soft.deform:.5f} | {err_d:+.2e} | "
                   f"{err_e:+.2e} | |", flush=True)
         # order from the three presets (Richardson, h halving)
-        if len(rows) == 3 and all(r[1].converged for r in rows):
+        if (args.geometry == "cylinder" and len(rows) == 3
+                and all(r[1].converged for r in rows)):
             d = [r[1].deform for r in rows]
             if abs(d[1] - d[2]) > 0:
                 p = math.log(abs(d[0] - d[1]) / abs(d[1] - d[2])) / math.log(2)

@@ -1,0 +1,102 @@
+"""How far the seed cell's surface is compressed at its rear rim, on the
+first mesh (docs/square.md, "The rear rim")
+
+Steps the seed cell (r = 7.82 um, default scene, square channel) from
+the stiff start through the given moduli on its first mesh (Newton's
+method, no remeshing: the stress-free sphere is the mesh) and prints,
+per modulus, D and the smallest principal stretch in the cell's
+surface, found on a grid of material points just inside the sphere
+(polar angle from the flow direction 60-175 degrees, azimuth 0-45
+degrees), with its place and its meridional and hoop parts.
+
+An incompressible neo-Hookean surface under plane-strain compression
+creases at a stretch of about 0.65 (Hong, Zhao and Suo 2009, Appl. Phys.
+Lett. 95, 111901) and wrinkles at 0.544 (Biot 1963).
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/rim_stretch.py \\
+        --resolution coarse --emoduli 5 3 2.5 2.2
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+SEED_RADIUS = 7.82  # [um]
+
+#: Material points of the stretch search: polar angle from +x and
+#: azimuth [degrees], and the depth as a fraction of the radius
+POLAR = np.linspace(60, 175, 116)
+AZIMUTH = np.linspace(0, 45, 10)
+DEPTH = 0.995
+
+
+def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
+    """Smallest in-surface principal stretch and the meridional and hoop
+    stretches at material points of the first mesh's cell
+
+    Returns
+    -------
+    polar, azimuth
+        The points' angles [degrees], flattened
+    smallest, meridional, hoop
+        Stretches at the points
+    """
+    import ngsolve as ng
+    if model.reference_map is not None:
+        raise ValueError("the first mesh only (the mesh is the sphere)")
+    th, az = np.meshgrid(np.radians(polar), np.radians(azimuth),
+                         indexing="ij")
+    th, az = th.ravel(), az.ravel()
+    r = depth * model.scene.radius
+    normal = np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
+                              np.sin(th) * np.sin(az)])
+    pts = r * normal
+    merid = np.column_stack([-np.sin(th), np.cos(th) * np.cos(az),
+                             np.cos(th) * np.sin(az)])
+    hoop = np.cross(normal, merid)
+    F = ng.Id(3) + ng.Grad(model.gf.components[2])
+    mp = model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
+    Fv = np.asarray(F(mp)).reshape(-1, 3, 3)
+    basis = np.stack([merid, hoop], axis=2)
+    FB = np.einsum("kij,kjl->kil", Fv, basis)
+    C = np.einsum("kil,kim->klm", FB, FB)
+    smallest = np.sqrt(np.linalg.eigvalsh(C)[:, 0])
+    return (np.degrees(th), np.degrees(az), smallest,
+            np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
+
+
+def main() -> None:
+    from dclab_hyperlut.solver.scene import Scene
+    from dclab_hyperlut.solver.square import SquareFSI, measure
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", default="coarse")
+    ap.add_argument("--radius", type=float, default=SEED_RADIUS)
+    ap.add_argument("--emoduli", type=float, nargs="+",
+                    default=[5, 3, 2.5, 2.2])
+    args = ap.parse_args()
+    model = SquareFSI(Scene(geometry="square", resolution=args.resolution,
+                            radius=args.radius))
+    if not model.stiff_start().converged:
+        raise SystemExit("the stiff start did not converge")
+    print("| E [kPa] | D | smallest stretch | polar [deg] | azimuth [deg] "
+          "| meridional | hoop | min fluid J |")
+    print("|---|---|---|---|---|---|---|---|")
+    for emod in sorted(args.emoduli, reverse=True):
+        model.set_emodulus(emod)
+        rep = model.newton(maxit=30)
+        if not rep.converged:
+            print(f"| {emod:g} | not converged: {rep.reason} |")
+            break
+        polar, az, smallest, merid, hoop = surface_stretches(model)
+        k = int(np.argmin(smallest))
+        print(f"| {emod:g} | {measure(model).shape.deform:.4f} | "
+              f"{smallest[k]:.3f} | {polar[k]:.0f} | {az[k]:.0f} | "
+              f"{merid[k]:.3f} | {hoop[k]:.3f} | "
+              f"{model.min_jacobian():.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
