@@ -17,11 +17,9 @@ Usage::
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
-from rim_stretch import AZIMUTH, POLAR, SEED_RADIUS
+from rim_stretch import AZIMUTH, POLAR, first_mesh_states
 
 #: Inverse iterations per state
 ITERATIONS = 40
@@ -71,29 +69,15 @@ def mode_on_surface(model, mode, polar=POLAR, azimuth=AZIMUTH):
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.scene import Scene
-    from dclab_hyperlut.solver.square import SquareFSI, measure
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--resolution", default="coarse")
-    ap.add_argument("--radius", type=float, default=SEED_RADIUS)
-    ap.add_argument("--emoduli", type=float, nargs="+",
-                    default=[5, 3, 2.2, 2, 1.8])
-    args = ap.parse_args()
-    model = SquareFSI(Scene(geometry="square", resolution=args.resolution,
-                            radius=args.radius))
-    if not model.stiff_start().converged:
-        raise SystemExit("the stiff start did not converge")
+    from dclab_hyperlut.solver.square import measure
+    states = first_mesh_states(__doc__.splitlines()[0],
+                               [5, 3, 2.5, 2.2, 2, 1.8, 1.7])
     print("| E [kPa] | D | smallest eigenvalue / first | mode's largest "
           "displacement: polar [deg] | azimuth [deg] | share within 15 "
           "deg |")
     print("|---|---|---|---|---|---|")
     first = None
-    for emod in sorted(args.emoduli, reverse=True):
-        model.set_emodulus(emod)
-        rep = model.newton(maxit=30)
-        if not rep.converged:
-            print(f"| {emod:g} | not converged: {rep.reason} |")
-            break
+    for emod, model in states:
         value, mode = softest_mode(model)
         first = first or value
         polar, az, mag = mode_on_surface(model, mode)

@@ -68,28 +68,42 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
             np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
 
 
-def main() -> None:
+def first_mesh_states(description: str, emoduli: list[float]):
+    """The seed cell's converged states on its first mesh, stiff to soft
+
+    Parses ``--resolution``, ``--radius`` and ``--emoduli`` (default
+    `emoduli`), solves the stiff start, then steps through the moduli
+    with Newton's method and yields ``(E, model)`` for each converged
+    state; the first one that does not converge gets a table row and
+    ends it.
+    """
     from dclab_hyperlut.solver.scene import Scene
-    from dclab_hyperlut.solver.square import SquareFSI, measure
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from dclab_hyperlut.solver.square import SquareFSI
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
-    ap.add_argument("--emoduli", type=float, nargs="+",
-                    default=[5, 3, 2.5, 2.2])
+    ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
     args = ap.parse_args()
     model = SquareFSI(Scene(geometry="square", resolution=args.resolution,
                             radius=args.radius))
     if not model.stiff_start().converged:
         raise SystemExit("the stiff start did not converge")
-    print("| E [kPa] | D | smallest stretch | polar [deg] | azimuth [deg] "
-          "| meridional | hoop | min fluid J |")
-    print("|---|---|---|---|---|---|---|---|")
     for emod in sorted(args.emoduli, reverse=True):
         model.set_emodulus(emod)
         rep = model.newton(maxit=30)
         if not rep.converged:
             print(f"| {emod:g} | not converged: {rep.reason} |")
-            break
+            return
+        yield emod, model
+
+
+def main() -> None:
+    from dclab_hyperlut.solver.square import measure
+    states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.5, 2.2])
+    print("| E [kPa] | D | smallest stretch | polar [deg] | azimuth [deg] "
+          "| meridional | hoop | min fluid J |")
+    print("|---|---|---|---|---|---|---|---|")
+    for emod, model in states:
         polar, az, smallest, merid, hoop = surface_stretches(model)
         k = int(np.argmin(smallest))
         print(f"| {emod:g} | {measure(model).shape.deform:.4f} | "
