@@ -59,7 +59,7 @@ def _edge_nodes(field: np.ndarray, el, ed, flip):
 
 
 def edge_offsets(tets: np.ndarray, x: np.ndarray,
-                 faces: np.ndarray) -> np.ndarray:
+                 faces: np.ndarray, along: bool = False) -> np.ndarray:
     """Distance of each edge's midpoint node from the chord's middle over
     the edge's length, for the edges of the triangles `faces` (K, 3)
 
@@ -69,6 +69,11 @@ def edge_offsets(tets: np.ndarray, x: np.ndarray,
         The cell's tetrahedra (M, 4) and their nodal current positions
         (M, 10, 3): vertices, then the midpoints of :data:`TET_EDGES`
         [µm]
+    faces
+        Triangles (K, 3) whose edges are measured
+    along
+        Only the offset's signed component along the chord (towards the
+        edge's larger vertex number), over the edge's length
 
     Returns
     -------
@@ -77,8 +82,11 @@ def edge_offsets(tets: np.ndarray, x: np.ndarray,
     """
     el, ed, flip, _ = _edge_keys(tets, faces)
     xa, xb, xm = _edge_nodes(x, el, ed, flip)
-    return (np.linalg.norm(xm - 0.5 * (xa + xb), axis=1)
-            / np.linalg.norm(xb - xa, axis=1))
+    offset, chord = xm - 0.5 * (xa + xb), xb - xa
+    if along:
+        return (np.einsum("ki,ki->k", offset, chord)
+                / np.einsum("ki,ki->k", chord, chord))
+    return np.linalg.norm(offset, axis=1) / np.linalg.norm(chord, axis=1)
 
 
 def centre_midpoints(tets: np.ndarray, fields: dict[str, np.ndarray],

@@ -270,8 +270,7 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     from dclab_hyperlut.solver.fluid_remesh3d import (CellTopology3D,
                                                       cell_nodal_values,
                                                       remesh_fluid)
-    from dclab_hyperlut.solver.midpoint_centring import (_edge_keys,
-                                                         _edge_nodes)
+    from dclab_hyperlut.solver.midpoint_centring import edge_offsets
     from dclab_hyperlut.solver.square import measure
     model, _, soft = seed_square
     exact = remesh_fluid(model, centre=False)
@@ -283,13 +282,9 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     along = []  # largest offset of a midpoint node along its chord
     for m in (exact, new):
         topo = CellTopology3D(m.mesh)
-        el, ed, flip, _ = _edge_keys(topo.tets, topo.faces["interface"])
-        xa, xb, xm = _edge_nodes(cell_nodal_values(m, topo)["x"], el, ed,
-                                 flip)
-        chord = xb - xa
-        along.append(np.max(np.abs(np.einsum(
-            "ki,ki->k", xm - 0.5 * (xa + xb), chord)
-            / np.einsum("ki,ki->k", chord, chord))))
+        along.append(np.max(np.abs(edge_offsets(
+            topo.tets, cell_nodal_values(m, topo)["x"],
+            topo.faces["interface"], along=True))))
     moved = measure(new).shape
     print("centred: J", new.min_jacobian(), "against", exact.min_jacobian(),
           "volume", moved.volume / soft.shape.volume - 1,
