@@ -320,10 +320,13 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
     def valid(rep, on) -> NewtonReport:
         """`rep`, or a failure when it converged on a degenerate fluid
         mesh of the model `on` (:data:`MIN_VALID_JACOBIAN`)"""
-        if rep.converged and on.min_jacobian() < MIN_VALID_JACOBIAN:
+        if not rep.converged:
+            return rep
+        jac = on.min_jacobian()
+        if jac < MIN_VALID_JACOBIAN:
             return NewtonReport(False, rep.iterations, rep.residual,
                                 f"converged on a degenerate fluid mesh "
-                                f"(smallest Jacobian {on.min_jacobian():.2f})")
+                                f"(smallest Jacobian {jac:.2f})")
         return rep
 
     def try_remesh():
