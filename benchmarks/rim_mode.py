@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rim_stretch import AZIMUTH, POLAR, first_mesh_states
+from rim_stretch import AZIMUTH, POLAR, first_mesh_states, material_points
 
 #: Inverse iterations per state
 ITERATIONS = 40
@@ -53,17 +53,11 @@ def softest_mode(model, iterations: int = ITERATIONS, seed: int = 0):
 
 def mode_on_surface(model, mode, polar=POLAR, azimuth=AZIMUTH):
     """The mode's displacement magnitude at material points just inside
-    the sphere: (polar, azimuth, magnitude), flattened"""
+    the sphere: (polar, azimuth [degrees], magnitude), flattened"""
     import ngsolve as ng
     gf = ng.GridFunction(model.X)
     gf.vec.data = mode
-    th, az = np.meshgrid(np.radians(polar), np.radians(azimuth),
-                         indexing="ij")
-    th, az = th.ravel(), az.ravel()
-    r = 0.995 * model.scene.radius
-    pts = r * np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
-                               np.sin(th) * np.sin(az)])
-    mp = model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
+    th, az, _, mp = material_points(model, polar, azimuth)
     d = np.asarray(gf.components[2](mp)).reshape(-1, 3)
     return np.degrees(th), np.degrees(az), np.linalg.norm(d, axis=1)
 

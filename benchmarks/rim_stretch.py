@@ -33,6 +33,28 @@ AZIMUTH = np.linspace(0, 45, 10)
 DEPTH = 0.995
 
 
+def material_points(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
+    """Material points of the first mesh's cell on a grid in polar angle
+    and azimuth [degrees], at `depth` times the radius
+
+    Returns
+    -------
+    theta, phi
+        The points' angles [rad], flattened
+    normal
+        Unit vectors (N, 3) from the centre to the points
+    mapped
+        The points mapped into the mesh (for evaluating fields)
+    """
+    th, az = np.meshgrid(np.radians(polar), np.radians(azimuth),
+                         indexing="ij")
+    th, az = th.ravel(), az.ravel()
+    normal = np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
+                              np.sin(th) * np.sin(az)])
+    pts = depth * model.scene.radius * normal
+    return th, az, normal, model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
+
+
 def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     """Smallest in-surface principal stretch and the meridional and hoop
     stretches at material points of the first mesh's cell
@@ -47,18 +69,11 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     import ngsolve as ng
     if model.reference_map is not None:
         raise ValueError("the first mesh only (the mesh is the sphere)")
-    th, az = np.meshgrid(np.radians(polar), np.radians(azimuth),
-                         indexing="ij")
-    th, az = th.ravel(), az.ravel()
-    r = depth * model.scene.radius
-    normal = np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
-                              np.sin(th) * np.sin(az)])
-    pts = r * normal
+    th, az, normal, mp = material_points(model, polar, azimuth, depth)
     merid = np.column_stack([-np.sin(th), np.cos(th) * np.cos(az),
                              np.cos(th) * np.sin(az)])
     hoop = np.cross(normal, merid)
     F = ng.Id(3) + ng.Grad(model.gf.components[2])
-    mp = model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
     Fv = np.asarray(F(mp)).reshape(-1, 3, 3)
     basis = np.stack([merid, hoop], axis=2)
     FB = np.einsum("kij,kjl->kil", Fv, basis)
