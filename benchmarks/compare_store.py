@@ -9,7 +9,8 @@ median and 95th percentile of |E_ours / E_ref - 1| overall and per area
 band, for the runs inside the reference's support. Runs with D <= 5e-4
 are left out, and with ``--max-deform`` those above that D;
 ``--deform-bands`` adds the same statistics per band of D, ``--per-run``
-the ratio of each run.
+the ratio of each run, ``--deform-offset D0`` looks the reference up at
+D + D0.
 
 Usage::
 
@@ -41,6 +42,11 @@ def main() -> None:
     ap.add_argument("--deform-bands", type=float, nargs="+", default=None,
                     metavar="D", help="also print the statistics per band "
                                       "of deformation, split at these D")
+    ap.add_argument("--deform-offset", type=float, default=0.0,
+                    metavar="D0", help="look the reference up at D + D0: "
+                    "the comparison if the reference's deformations carry "
+                    "an additive offset D0 (benchmarks/stiff_limit.py; "
+                    "default 0)")
     ap.add_argument("--per-run", action="store_true",
                     help="also print E_ours / E_ref (D) of each run, per "
                          "radius from stiff to soft")
@@ -63,7 +69,7 @@ def main() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         e_ref = get_emodulus(
-            deform=ok["deform"].to_numpy(), area_um=ok["area_um"].to_numpy(),
+            deform=ok["deform"].to_numpy() + args.deform_offset, area_um=ok["area_um"].to_numpy(),
             medium=ref.reference_viscosity, channel_width=ref.channel_width,
             flow_rate=ref.flow_rate, px_um=0, temperature=None,
             lut_data=ref, method="exact")
@@ -72,6 +78,8 @@ def main() -> None:
     dev = np.abs(inside["ratio"] - 1)
     limit = ("" if args.max_deform is None
              else f" and D <= {args.max_deform:g}")
+    if args.deform_offset:
+        limit += f", the reference looked up at D + {args.deform_offset:g}"
     print(f"\n{len(inside)} of {len(ok)} runs with D > 5e-4{limit} inside "
           f"the support of {args.reference}")
     print("\n| area [um^2] | runs | median E_ours/E_ref | median |dev| | "

@@ -112,6 +112,27 @@ def test_stiff_cell_is_the_rigid_sphere():
                                                  rel=1e-4)
 
 
+def test_stiff_limit_deformation_falls_as_one_over_e_squared():
+    """D is quadratic in a small shape perturbation, which is linear in
+    1/E for a stiff cell: D E^2 tends to a constant, with no offset in D
+    (HE-3D-FEM-22 carries one of about 2e-4: benchmarks/stiff_limit.py,
+    docs/square.md)"""
+    from dclab_hyperlut.solver.square import SquareFSI, measure
+    model = SquareFSI(Scene(geometry="square", radius=6.0, emodulus=1000.0,
+                            resolution="coarse"))
+    assert model.stiff_start().converged
+    c = {}
+    for e in (20.0, 10.0, 5.0):
+        model.set_emodulus(e)
+        assert model.newton(maxit=30).converged
+        c[e] = measure(model).shape.deform * e**2
+    # D goes from 9e-5 to 1.4e-3 [-] (measured: D E^2 flat to 0.15 %; the
+    # contour's polygon adds 1e-7 to D, 0.1 % at 20 kPa); an offset of
+    # 1e-5 in D would raise D E^2 at 20 kPa by 10 % against 5 kPa
+    assert c[20.0] == pytest.approx(c[5.0], rel=3e-3)
+    assert c[10.0] == pytest.approx(c[5.0], rel=3e-3)
+
+
 def test_square_shape_and_volume(seed_square):
     model, (_, stiff), soft = seed_square
     r = model.scene.radius
