@@ -16,8 +16,8 @@ import threading
 from .errors import LUTError
 from .table import LookupTable, file_digest
 
-#: Table used when none is given: this package's square-channel table
-#: once lut_data/ ships one, dclab's HE-3D-FEM-22 until then
+#: Table used when none is given and lut_data/ holds no square-channel
+#: table (it ships HE-3D-NGS-26, issue #5): dclab's HE-3D-FEM-22
 FALLBACK_LUT = "HE-3D-FEM-22"
 
 _cache: dict[tuple, LookupTable] = {}

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from dclab_hyperlut import __version__, cli
+from dclab_hyperlut import __version__, cli, default_lut
 
 
 def test_version(capsys):
@@ -28,6 +28,22 @@ def test_luts_json(capsys):
     for info in infos:
         assert info["geometry"] in ("cylinder", "square")
         assert info["source"] in ("lut_data", "dclab")
+
+
+def test_luts_lists_the_regenerated_tables(capsys):
+    """lut_data/ ships the cylinder's and the square channel's tables
+    (issues #4, #5), in the scene of dclab's HE-2D/3D-FEM-22, and the
+    square channel's is the default of convert, emodulus and example"""
+    assert cli.main(["luts", "--json"]) == 0
+    by_id = {i["identifier"]: i
+             for i in json.loads(capsys.readouterr().out)}
+    for ident, geometry in (("HE-2D-NGS-26", "cylinder"),
+                            ("HE-3D-NGS-26", "square")):
+        info = by_id[ident]
+        assert info["source"] == "lut_data"
+        assert info["geometry"] == geometry
+        assert info["material"] == by_id["HE-3D-FEM-22"]["material"]
+    assert default_lut() == "HE-3D-NGS-26"
 
 
 def test_luts_text(capsys):

@@ -65,7 +65,8 @@ def test_convert_outputs(folder):
         assert {"dclab-hyperlut", "dclab-hyperlut-warnings"} <= set(logs)
         assert max(len(ln) for ln in logs["dclab-hyperlut"]) <= 100
         text = "\n".join(logs["dclab-hyperlut"])
-        assert '"identifier": "HE-3D-FEM-22"' in text
+        # the default table: this package's square-channel table (#5)
+        assert '"identifier": "HE-3D-NGS-26"' in text
         assert '"temperature source": "temp feature"' in text
     violations, alerts, _ = check_dataset(out)
     assert violations == [] and alerts == []
@@ -114,7 +115,7 @@ def test_settings_options(folder):
         ref = dh.get_emodulus(ds_in["deform"], ds_in["area_um"],
                               medium="CellCarrier", channel_width=20,
                               flow_rate=0.04, px_um=0.25, temperature=23.0,
-                              lut_data="HE-3D-FEM-22",
+                              lut_data=dh.default_lut(),
                               visc_model="herold-2017")
     with dclab.new_dataset(folder / "m1_hyperlut.rtdc") as ds:
         np.testing.assert_array_equal(ds["emodulus"], ref)
