@@ -39,6 +39,7 @@ from ..table import Fluid as TableFluid, LookupTable
 from ..viscosity import PowerLaw
 from .cleaning import CleaningReport, clean_runs
 from .densify import FACTOR as DENSIFY_FACTOR, densify as densify_records
+from .hull_complement import complement_edges
 from .scene import Fluid, Scene
 from .store import family_key, read_runs, scene_from_dict
 
@@ -159,7 +160,9 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
     records interpolated between them (:mod:`.densify`). The runs dropped
     for their small deformation support the interpolation at the stiff
     end (a radius's spline would otherwise stop at its last run above
-    the limit); no record at or below the limit is kept."""
+    the limit); no record at or below the limit is kept. Records on the
+    convex hull continue the isoelasticity lines beyond the smallest and
+    largest radius (:mod:`.hull_complement`)."""
     small = report.removed.index[
         report.removed["reason"].str.startswith("small")]
     support = converged.loc[small]
@@ -170,6 +173,8 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
     limit = report.settings["deform_min"]
     edge = _at_deform(records, limit) if factor > 1 else records[:0]
     records = pd.concat([records[records["deform"] > limit], edge])
+    if factor > 1:
+        records = pd.concat([records, complement_edges(records)])
     return records.reset_index(drop=True)
 
 

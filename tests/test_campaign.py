@@ -660,12 +660,16 @@ def test_build_table_round_trip(tmp_path):
     assert len(mine) == len(valid)
     for col in ("area_um", "deform", "volume", "inert_ratio"):
         np.testing.assert_array_equal(mine[col], mine[col + "_run"])
-    # nothing below the stalled radius's softest run, nor beyond the ends
+    # nothing below the stalled radius's softest run; beyond the ends
+    # only the hull's complement, within one radius step
     stalled = np.isclose(rec["radius"], RADII[3])
     assert rec["emodulus"][stalled].min() >= 1.0
-    assert rec["radius"].between(RADII[0], RADII[-1]).all()
+    beyond = ~rec["radius"].between(RADII[0], RADII[-1])
+    assert 0 < beyond.sum() < 0.1 * len(rec)
+    assert rec["radius"].between(RADII[0]**2 / RADII[1],
+                                 RADII[-1]**2 / RADII[-2]).all()
     # the analytical D(E, r) of the fake runs between the runs (4 radii,
-    # 10 moduli over 0.3-30 kPa): 1 % (measured 0.43 %)
+    # 10 moduli over 0.3-30 kPa) and on the hull: 1 %
     np.testing.assert_allclose(
         rec["deform"], deform_of(rec["emodulus"], rec["radius"]), rtol=0.01)
     assert "interpolated between the" in dense.provenance["densify"]
