@@ -2,7 +2,9 @@
 
 ``build_table(store)`` takes the converged runs of one campaign (one
 scene apart from radius and modulus), cleans them (:mod:`.cleaning`),
-and writes a :class:`dclab_hyperlut.table.LookupTable` with the records
+adds records between them (:mod:`.densify`) and on the convex hull
+beyond the smallest and largest radius (:mod:`.hull_complement`), and
+writes a :class:`dclab_hyperlut.table.LookupTable` with the records
 ``area_um``, ``deform``, ``emodulus``, ``volume``, ``inert_ratio``,
 ``cell_speed`` and ``radius`` to ``lut_data/<identifier>.h5``.
 
@@ -160,9 +162,7 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
     records interpolated between them (:mod:`.densify`). The runs dropped
     for their small deformation support the interpolation at the stiff
     end (a radius's spline would otherwise stop at its last run above
-    the limit); no record at or below the limit is kept. Records on the
-    convex hull continue the isoelasticity lines beyond the smallest and
-    largest radius (:mod:`.hull_complement`)."""
+    the limit); no record at or below the limit is kept."""
     small = report.removed.index[
         report.removed["reason"].str.startswith("small")]
     support = converged.loc[small]
@@ -173,8 +173,6 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
     limit = report.settings["deform_min"]
     edge = _at_deform(records, limit) if factor > 1 else records[:0]
     records = pd.concat([records[records["deform"] > limit], edge])
-    if factor > 1:
-        records = pd.concat([records, complement_edges(records)])
     return records.reset_index(drop=True)
 
 
@@ -260,6 +258,9 @@ def build_table(store_path: str | os.PathLike,
             f"stored, {len(converged)} converged, {len(report.removed)} "
             f"removed by the cleaning); a table needs at least {min_runs}.")
     records = _densified(cleaned, converged, report, densify)
+    # the slivers between the edge radii and the hull (.hull_complement)
+    hull = (complement_edges(records) if densify > 1 else records.iloc[:0])
+    records = pd.concat([records, hull], ignore_index=True)
     versions = [json.loads(v) or {} for v in cleaned["versions"]]
     fluid = TableFluid(scene.fluid.model, viscosity=scene.fluid.viscosity,
                        m=scene.fluid.m, n=scene.fluid.n)
@@ -280,11 +281,15 @@ def build_table(store_path: str | os.PathLike,
         "runs_converged": counts["converged"],
         "runs_valid": counts["valid"],
         "cleaning": report.summary(),
-        "densify": (f"{len(records) - counts['valid']} records interpolated "
+        "densify": (f"{len(records) - len(hull) - counts['valid']} records "
+                    "interpolated "
                     f"between the {counts['valid']} valid runs, {densify} "
                     "times finer than the sampling in log r and log E "
                     "(PCHIP, dclab_hyperlut.solver.densify)"
                     if densify > 1 else "none: the runs alone"),
+        "hull_complement": (f"{len(hull)} records on the convex hull "
+                            "beyond the smallest and largest radius "
+                            "(dclab_hyperlut.solver.hull_complement)"),
         "scene": base,
         "date": datetime.datetime.now(datetime.timezone.utc)
                 .strftime("%Y-%m-%d %H:%M:%S UTC"),

@@ -673,6 +673,8 @@ def test_build_table_round_trip(tmp_path):
     np.testing.assert_allclose(
         rec["deform"], deform_of(rec["emodulus"], rec["radius"]), rtol=0.01)
     assert "interpolated between the" in dense.provenance["densify"]
+    assert dense.provenance["hull_complement"].startswith(
+        f"{beyond.sum()} records on the convex hull")
     # the stiff edge on the line D = 5e-4: one record on each dense
     # radius whose runs cross it, none below (the fake law's E there
     # within 1 % in D, above)

@@ -214,3 +214,41 @@ def test_regenerated_table_in_dclab_against_he_2d_fem_22():
     use_lut(ds, "HE-2D-NGS-26")
     np.testing.assert_allclose(dh.emodulus(ds), ds["emodulus"], rtol=1e-3,
                                equal_nan=True)
+
+@pytest.mark.skipif("HE-3D-NGS-26" not in dh.catalog.lut_data_files(),
+                    reason="the regenerated square-channel table is not built")
+def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
+    """dclab's own lookup with our regenerated HE-3D-NGS-26 (#5)
+
+    Independent reference: the records of dclab's HE-3D-FEM-22 (COMSOL,
+    same scene), looked up in ours by dclab in the reference conditions,
+    D > 5e-4: 78 % of them inside ours (its runs reach D 0.03-0.07).
+    Above D = 0.005: median |E/E_ref - 1| 0.92 %, 95th percentile 2.3 %.
+    Below, the reference's D carries an offset: D E^2 of its stiff cells
+    grows instead of tending to a constant (``benchmarks/stiff_limit.py``;
+    ours is flat, ``test_solver_square.py``). Over all records the 95th
+    percentile is 12 %; with the reference's D lowered by 1.5e-4 it is
+    1.9 % (median 0.40 %).
+    """
+    table = dh.catalog.load_table("HE-3D-NGS-26")
+    ref, _ = dload.load_lut("HE-3D-FEM-22")
+    ref = ref[ref[:, 1] > 5e-4]
+
+    def deviation(offset):
+        ours = demod.get_emodulus(
+            area_um=ref[:, 0], deform=ref[:, 1] - offset,
+            medium=table.reference_viscosity, channel_width=20,
+            flow_rate=0.04, px_um=0, temperature=None, visc_model=None,
+            lut_data="HE-3D-NGS-26")
+        inside = np.isfinite(ours)
+        return inside, np.abs(ours[inside] / ref[inside, 2] - 1)
+
+    inside, dev = deviation(0.0)
+    assert inside.mean() > 0.7
+    large = ref[inside, 1] > 0.005
+    assert np.median(dev[large]) < 0.015
+    assert np.percentile(dev[large], 95) < 0.035
+    assert np.percentile(dev, 95) > 0.08  # the stiff end, below
+    _, dev = deviation(1.5e-4)
+    assert np.median(dev) < 0.01
+    assert np.percentile(dev, 95) < 0.03
