@@ -1,0 +1,97 @@
+"""The sign of the coupled Jacobian's determinant along the seed cell's
+path on its first mesh (docs/square.md, "The soft end")
+
+A real eigenvalue of the steady problem's Jacobian that crosses zero
+(a limit point or a bifurcation of the steady branch) flips the sign of
+its determinant; nothing else does, and a positive scaling of rows or
+columns does not change it. At each converged state of the seed cell
+(square channel, default scene, stepped through the moduli on its
+first mesh, as ``rim_stretch.py`` does) this factorises the Jacobian on
+the free degrees of freedom with SuperLU (scipy) and prints the sign
+and log10 |det| (the latter only up to the row scaling, so only its
+changes mean anything), and the real eigenvalues nearest zero by
+shift-invert Arnoldi, relative to the first state's nearest.
+
+Usage::
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/jacobian_sign.py \\
+        --resolution coarse --emoduli 5 3 2.5 2.2 2 1.9 1.8 1.7
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rim_stretch import first_mesh_states
+
+
+def permutation_parity(perm: np.ndarray) -> int:
+    """+1 for an even permutation, -1 for an odd one"""
+    seen = np.zeros(len(perm), dtype=bool)
+    sign = 1
+    for start in range(len(perm)):
+        if seen[start]:
+            continue
+        length, i = 0, start
+        while not seen[i]:
+            seen[i] = True
+            i = perm[i]
+            length += 1
+        if length % 2 == 0:
+            sign = -sign
+    return sign
+
+
+def free_jacobian(model):
+    """The coupled Jacobian at the current state on the free dofs, as a
+    scipy CSC matrix"""
+    import scipy.sparse as sp
+    model.a.AssembleLinearization(model.gf.vec)
+    rows, cols, vals = model.a.mat.COO()
+    n = model.a.mat.height
+    mat = sp.csr_matrix((np.asarray(vals), (np.asarray(rows),
+                                             np.asarray(cols))), shape=(n, n))
+    bits = model._free()
+    free = np.array([bits[i] for i in range(len(bits))], dtype=bool)
+    return mat[free][:, free].tocsc()
+
+
+def determinant_sign(mat) -> tuple[int, float]:
+    """sign(det) and log10 |det| of a sparse matrix (SuperLU)"""
+    from scipy.sparse.linalg import splu
+    lu = splu(mat, permc_spec="COLAMD")
+    diag = lu.U.diagonal()
+    sign = int(np.prod(np.sign(diag)))
+    sign *= permutation_parity(lu.perm_r) * permutation_parity(lu.perm_c)
+    return sign, float(np.sum(np.log10(np.abs(diag))))
+
+
+def nearest_eigenvalues(mat, k: int = 4) -> np.ndarray:
+    """The k eigenvalues nearest zero (shift-invert Arnoldi)"""
+    from scipy.sparse.linalg import eigs
+    vals = eigs(mat, k=k, sigma=0.0, which="LM", return_eigenvectors=False)
+    return vals[np.argsort(np.abs(vals))]
+
+
+def main() -> None:
+    from dclab_hyperlut.solver.square import measure
+    states = first_mesh_states(__doc__.splitlines()[0],
+                               [5, 3, 2.5, 2.2, 2, 1.9, 1.8, 1.7])
+    print("| E [kPa] | D | sign det J | log10 abs det J - first | "
+          "eigenvalues nearest 0, relative to the first state's nearest |")
+    print("|---|---|---|---|---|")
+    first = None
+    for emod, model in states:
+        mat = free_jacobian(model)
+        sign, logdet = determinant_sign(mat)
+        near = nearest_eigenvalues(mat)
+        if first is None:
+            first = (logdet, abs(near[0]))
+        vals = ", ".join(f"{v.real / first[1]:+.3g}"
+                         + (f"{v.imag / first[1]:+.2g}i" if abs(v.imag)
+                            > 1e-9 * abs(v) else "") for v in near)
+        print(f"| {emod:g} | {measure(model).shape.deform:.4f} | {sign:+d} | "
+              f"{logdet - first[0]:+.2f} | {vals} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
