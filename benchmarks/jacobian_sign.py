@@ -10,7 +10,9 @@ first mesh, as ``rim_stretch.py`` does) this factorises the Jacobian on
 the free degrees of freedom with SuperLU (scipy) and prints the sign
 and log10 |det| (the latter only up to the row scaling, so only its
 changes mean anything), and the real eigenvalues nearest zero by
-shift-invert Arnoldi, relative to the first state's nearest.
+shift-invert Arnoldi, relative to the first state's nearest, with the
+smallest Jacobian of the fluid mesh's motion (an element that inverts
+flips the sign too).
 
 Usage::
 
@@ -41,6 +43,12 @@ def permutation_parity(perm: np.ndarray) -> int:
     return sign
 
 
+def free_mask(model) -> np.ndarray:
+    """The model's free dofs as a boolean array"""
+    bits = model._free()
+    return np.array([bits[i] for i in range(len(bits))], dtype=bool)
+
+
 def free_jacobian(model):
     """The coupled Jacobian at the current state on the free dofs, as a
     scipy CSC matrix"""
@@ -50,8 +58,7 @@ def free_jacobian(model):
     n = model.a.mat.height
     mat = sp.csr_matrix((np.asarray(vals), (np.asarray(rows),
                                              np.asarray(cols))), shape=(n, n))
-    bits = model._free()
-    free = np.array([bits[i] for i in range(len(bits))], dtype=bool)
+    free = free_mask(model)
     return mat[free][:, free].tocsc()
 
 
@@ -65,32 +72,54 @@ def determinant_sign(mat) -> tuple[int, float]:
     return sign, float(np.sum(np.log10(np.abs(diag))))
 
 
-def nearest_eigenvalues(mat, k: int = 4) -> np.ndarray:
-    """The k eigenvalues nearest zero (shift-invert Arnoldi)"""
+def nearest_eigenvalues(mat, k: int = 4):
+    """The k eigenvalues nearest zero (shift-invert Arnoldi), nearest
+    first, and their eigenvectors (columns)"""
     from scipy.sparse.linalg import eigs
-    vals = eigs(mat, k=k, sigma=0.0, which="LM", return_eigenvectors=False)
-    return vals[np.argsort(np.abs(vals))]
+    vals, vecs = eigs(mat, k=k, sigma=0.0, which="LM")
+    order = np.argsort(np.abs(vals))
+    return vals[order], vecs[:, order]
+
+
+def where_on_surface(model, free: np.ndarray, vec: np.ndarray) -> str:
+    """Polar angle and azimuth [degrees] where an eigenvector's cell
+    displacement is largest on the surface, and its share within 15
+    degrees of polar angle of there"""
+    from rim_mode import mode_on_surface
+    mode = model.gf.vec.CreateVector()
+    full = np.zeros(len(mode))
+    full[free] = np.real(vec)
+    mode.FV().NumPy()[:] = full
+    polar, az, mag = mode_on_surface(model, mode)
+    k = int(np.argmax(mag))
+    near = np.abs(polar - polar[k]) <= 15
+    share = float(np.sum(mag[near]**2) / np.sum(mag**2))
+    return f"{polar[k]:.0f} / {az[k]:.0f} ({share:.2f})"
 
 
 def main() -> None:
     from dclab_hyperlut.solver.square import measure
     states = first_mesh_states(__doc__.splitlines()[0],
                                [5, 3, 2.5, 2.2, 2, 1.9, 1.8, 1.7])
-    print("| E [kPa] | D | sign det J | log10 abs det J - first | "
-          "eigenvalues nearest 0, relative to the first state's nearest |")
-    print("|---|---|---|---|---|")
+    print("| E [kPa] | D | smallest fluid J | sign det J | log10 abs det J "
+          "- first | eigenvalues nearest 0, relative to the first state's "
+          "nearest | nearest's mode on the cell: polar / azimuth [deg] "
+          "(share within 15 deg) |")
+    print("|---|---|---|---|---|---|---|")
     first = None
     for emod, model in states:
         mat = free_jacobian(model)
         sign, logdet = determinant_sign(mat)
-        near = nearest_eigenvalues(mat)
+        near, vecs = nearest_eigenvalues(mat)
+        where = where_on_surface(model, free_mask(model), vecs[:, 0])
         if first is None:
             first = (logdet, abs(near[0]))
         vals = ", ".join(f"{v.real / first[1]:+.3g}"
                          + (f"{v.imag / first[1]:+.2g}i" if abs(v.imag)
                             > 1e-9 * abs(v) else "") for v in near)
-        print(f"| {emod:g} | {measure(model).shape.deform:.4f} | {sign:+d} | "
-              f"{logdet - first[0]:+.2f} | {vals} |", flush=True)
+        print(f"| {emod:g} | {measure(model).shape.deform:.4f} | "
+              f"{model.min_jacobian():.3f} | {sign:+d} | "
+              f"{logdet - first[0]:+.2f} | {vals} | {where} |", flush=True)
 
 
 if __name__ == "__main__":
