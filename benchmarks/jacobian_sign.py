@@ -45,7 +45,7 @@ def permutation_parity(perm: np.ndarray) -> int:
 
 def free_mask(model) -> np.ndarray:
     """The model's free dofs as a boolean array"""
-    bits = model._free()
+    bits = model.free_dofs()
     return np.array([bits[i] for i in range(len(bits))], dtype=bool)
 
 

@@ -32,7 +32,7 @@ def softest_mode(model, iterations: int = ITERATIONS, seed: int = 0):
     from dclab_hyperlut.solver.steady import sparse_inverse
     vec = model.gf.vec
     model.a.AssembleLinearization(vec)
-    free = model._free()
+    free = model.free_dofs()
     inv = sparse_inverse(model.a.mat, free, model.inverses)
     mask = np.array([free[i] for i in range(len(vec))], dtype=bool)
     x = vec.CreateVector()

@@ -491,20 +491,10 @@ class SquareFSI(SteadyFSI):
         w = self.gf.components[5]
         return d + w, self.ng.Grad(d) + self.ng.Grad(w)
 
-    def newton(self, *args, **kwargs):
-        """Newton's method of :class:`SteadyFSI` on the free dofs without
-        the isolated pressure nodes"""
-        if kwargs.get("freedofs") is None:
-            kwargs["freedofs"] = self._free()
-        return super().newton(*args, **kwargs)
-
-    def flow_dofs(self):
-        """Free degrees of freedom of the flow (u, p) alone"""
-        free = self.ng.BitArray(self._free())
-        start = self.X.components[0].ndof + self.X.components[1].ndof
-        for i in range(start, self.X.ndof):
-            free[i] = False
-        return free
+    def free_dofs(self):
+        """The free dofs without the isolated pressure nodes (Newton's
+        method solves for these)"""
+        return self._free()
 
     def _free(self):
         if getattr(self, "_free_cache", None) is None:

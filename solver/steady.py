@@ -211,7 +211,7 @@ class SteadyFSI:
         vec = self.gf.vec
         res = vec.CreateVector()
         du = vec.CreateVector()
-        free = self.X.FreeDofs() if freedofs is None else freedofs
+        free = self.free_dofs() if freedofs is None else freedofs
         proj = ng.Projector(free, True)
         r0 = None
 
@@ -351,7 +351,7 @@ class SteadyFSI:
 
     def flow_dofs(self):
         """Free degrees of freedom of the flow (u, p) alone"""
-        free = self.ng.BitArray(self.X.FreeDofs())
+        free = self.ng.BitArray(self.free_dofs())
         start = self.X.components[0].ndof + self.X.components[1].ndof
         for i in range(start, self.X.ndof):
             free[i] = False
@@ -477,6 +477,72 @@ class SteadyFSI:
             vals = vals[vals[:, 2] > 0.5]
             out[name] = (float(vals[:, 0].min()), float(vals[:, 1].max()))
         return out
+
+    def free_dofs(self):
+        """The degrees of freedom Newton's method solves for (BitArray)"""
+        return self.X.FreeDofs()
+
+    def linearization_error(self, eps: float = 1e-5, seed: int = 0
+                            ) -> dict[str, float]:
+        """The assembled Jacobian against central differences of the
+        residual, at the current state (which it leaves unchanged)
+
+        Along a random direction v on the free dofs, each field scaled
+        by the largest magnitude of its part of the state:
+        ``|(R(u + eps v) - R(u - eps v)) / (2 eps) - J v| / |J v|``
+        on the free rows, overall and per field (the truncation error
+        is O(eps^2), the rounding O(1e-16 / eps)). A condensed model's
+        matrix is the Schur complement on the coupling dofs: v is drawn
+        on those and extended harmonically into the condensed ones,
+        where J v is then zero.
+
+        Returns
+        -------
+        errors
+            ``"all"`` and ``"field <k>"`` (the space's components) [-]
+        """
+        vec = self.gf.vec
+        bits = self.free_dofs()
+        free = np.array([bits[i] for i in range(len(bits))], dtype=bool)
+        drawn = free
+        if self.condensed:
+            coupling = self.X.FreeDofs(True)
+            drawn = free & np.array([coupling[i] for i in range(len(bits))],
+                                    dtype=bool)
+        u0 = vec.FV().NumPy().copy()
+        sizes = [len(c.vec) for c in self.gf.components]
+        starts = np.cumsum([0] + sizes)
+        scale = np.concatenate([
+            np.full(n, max(np.max(np.abs(u0[a:a + n]), initial=0.0), 1e-12))
+            for a, n in zip(starts, sizes)])
+        v, jv, rp, rm = (vec.CreateVector() for _ in range(4))
+        v.FV().NumPy()[:] = np.random.default_rng(seed).standard_normal(
+            len(u0)) * scale * drawn
+        try:
+            self.a.AssembleLinearization(vec)
+            jv.data = self.a.mat * v
+            if self.condensed:
+                v.data += self.a.harmonic_extension * v
+                jv.FV().NumPy()[~drawn] = 0.0
+            direction = v.FV().NumPy().copy()
+            vec.FV().NumPy()[:] = u0 + eps * direction
+            self.a.Apply(vec, rp)
+            vec.FV().NumPy()[:] = u0 - eps * direction
+            self.a.Apply(vec, rm)
+        finally:
+            vec.FV().NumPy()[:] = u0
+        exact = jv.FV().NumPy()
+        diff = (rp.FV().NumPy() - rm.FV().NumPy()) / (2 * eps) - exact
+
+        def rel(mask):
+            norm = np.linalg.norm(exact[mask])
+            return float(np.linalg.norm(diff[mask]) / norm) if norm else 0.0
+        errors = {"all": rel(free)}
+        for k, (a, n) in enumerate(zip(starts, sizes)):
+            block = np.zeros(len(u0), dtype=bool)
+            block[a:a + n] = True
+            errors[f"field {k}"] = rel(free & block)
+        return errors
 
     def min_jacobian(self) -> float:
         """Smallest det(grad x) of the fluid mesh motion (quadrature points)

@@ -137,6 +137,24 @@ def test_chord_steps_keep_the_steady_state():
         assert d_chord == pytest.approx(d_plain, rel=1e-8)
 
 
+def test_jacobian_is_the_residuals_derivative():
+    """The assembled Jacobian against central differences of the
+    residual, on the first mesh and a remeshed one (the reference map's
+    terms), the power-law fluid, the solid condensed: the difference
+    falls as eps^2, the truncation error (measured at 1e-6: 8e-9 in the
+    velocity, where the power law's curvature is, 2e-12 overall)"""
+    from dclab_hyperlut.solver.remesh import remesh
+    model = continued_model(Scene(radius=7.82, resolution="coarse"),
+                            [200, 20, 5])
+    for m in (model, remesh(model)):
+        errors = m.linearization_error(eps=1e-6)
+        print(errors)
+        assert max(errors.values()) < 1e-7
+    coarse = model.linearization_error(eps=1e-4)["field 0"]
+    fine = model.linearization_error(eps=1e-5)["field 0"]
+    assert 50 < coarse / fine < 200
+
+
 def test_one_remeshing_keeps_the_solution():
     """The same state on a fresh mesh of the current configuration"""
     from dclab_hyperlut.solver.remesh import remesh

@@ -237,6 +237,21 @@ def test_wall_slip_keeps_the_fluid_mesh_valid(seed_square, monkeypatch):
     assert measure(model).shape.deform == soft.shape.deform
 
 
+def test_jacobian_is_the_residuals_derivative(seed_square):
+    """The assembled Jacobian against central differences of the
+    residual (each field scaled by the state's own size), on the first
+    mesh and on a remeshed one (the reference map's terms): measured
+    2e-13 overall and at most 1e-10 per field, at eps = 1e-6"""
+    from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid
+    model, _, _ = seed_square
+    state = model.gf.vec.FV().NumPy().copy()
+    for m in (model, remesh_fluid(model, centre=False)):
+        errors = m.linearization_error(eps=1e-6)
+        print(errors)
+        assert max(errors.values()) < 1e-7
+    np.testing.assert_array_equal(model.gf.vec.FV().NumPy(), state)
+
+
 def test_fluid_remeshing_keeps_the_cell(seed_square):
     """Remeshing the fluid alone (the eighth): the cell's elements and
     state are carried over exactly, the re-solved D differs by the
