@@ -65,3 +65,15 @@ def test_no_command(capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main([])
     assert exc.value.code == 2
+
+
+def test_closed_pipe_ends_quietly():
+    """`dclab-hyperlut luts | head`: the reader is gone before the
+    output is written; no traceback, exit code 141 (128 + SIGPIPE)"""
+    proc = subprocess.Popen([sys.executable, "-m", "dclab_hyperlut", "luts",
+                             "--json"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the interpreter has started
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141
+    assert "Traceback" not in err and "BrokenPipe" not in err

@@ -7,6 +7,7 @@ wraps a documented Python function.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .._version import __version__
@@ -34,6 +35,8 @@ def parser() -> argparse.ArgumentParser:
 
 #: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it)
 EXIT_INTERRUPTED = 130
+#: Exit code when stdout's reader has gone (128 + SIGPIPE)
+EXIT_BROKEN_PIPE = 141
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,3 +49,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print("Interrupted.", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader stopped reading (`| head`): no traceback, and none
+        # from the interpreter's last flush of stdout either
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
