@@ -13,10 +13,11 @@ an event there gets a modulus that is wrong by up to a factor 17.
 :func:`complement_edges` fills the slivers as Wittwer et al. filled
 HE-2D-FEM-22 and HE-3D-FEM-22 near their hull: each isoelasticity line
 is continued beyond the edge radius to the hull, linearly in log r from
-its last two radii (every column linear), and a record with the line's modulus is added where the
-continuation meets the hull. Continuations longer than `max_step`
-radius steps are not made: only the slivers are filled, nothing beyond
-the hull is added, and the hull stays the same.
+its last two radii (every column linear), and a record with the line's
+modulus is added where the continuation meets the hull (a thousandth of
+the way short of it, :data:`INSIDE`). Continuations longer than
+`max_step` radius steps are not made: only the slivers are filled,
+nothing beyond the hull is added, and the hull stays the same.
 """
 from __future__ import annotations
 
@@ -26,6 +27,13 @@ from scipy.spatial import ConvexHull
 
 #: Longest continuation, in steps of the edge's last radius step
 MAX_STEP = 1.0
+
+#: Records this fraction of their continuation short of the hull: on
+#: it (1e-9) they are collinear with the hull's chord, and the
+#: near-degenerate triangles slowed qhull's point location 30 times
+#: (HE-3D-NGS-26's grid: 4.9 s instead of 0.17 s); at 1e-3 the sliver
+#: left has 0.00016 % of the hull's area (0.157 % without the records)
+INSIDE = 1e-3
 
 
 def _hull_exit(hull: ConvexHull, start: np.ndarray,
@@ -91,8 +99,8 @@ def complement_edges(records: pd.DataFrame,
         keep = np.isfinite(t) & (t > 1e-9) & (t <= max_step)
         if not keep.any():
             continue
-        # a hair inside the hull, so that it stays the same
-        tk = t[keep][:, None] * (1 - 1e-9)
+        # inside the hull, so that it stays the same
+        tk = t[keep][:, None] * (1 - INSIDE)
         new = p0[keep] + tk * step[keep]
         new["radius"] = edge * (edge / inner) ** tk[:, 0]
         new = new.reset_index()  # emodulus back as a column
