@@ -222,13 +222,13 @@ def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
 
     Independent reference: the records of dclab's HE-3D-FEM-22 (COMSOL,
     same scene), looked up in ours by dclab in the reference conditions,
-    D > 5e-4: 78 % of them inside ours (its runs reach D 0.03-0.07).
-    Above D = 0.005: median |E/E_ref - 1| 0.92 %, 95th percentile 2.3 %.
+    D > 5e-4: 85 % of them inside ours (its runs reach D 0.024-0.07).
+    Above D = 0.005: median |E/E_ref - 1| 1.0 %, 95th percentile 2.2 %.
     Below, the reference's D carries an offset: D E^2 of its stiff cells
     grows instead of tending to a constant (``benchmarks/stiff_limit.py``;
     ours is flat, ``test_solver_square.py``). Over all records the 95th
     percentile is 12 %; with the reference's D lowered by 1.5e-4 it is
-    1.9 % (median 0.40 %).
+    1.7 % (median 0.51 %).
     """
     table = dh.catalog.load_table("HE-3D-NGS-26")
     ref, _ = dload.load_lut("HE-3D-FEM-22")
