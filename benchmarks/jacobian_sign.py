@@ -45,8 +45,8 @@ def permutation_parity(perm: np.ndarray) -> int:
 
 def free_mask(model) -> np.ndarray:
     """The model's free dofs as a boolean array"""
-    bits = model.free_dofs()
-    return np.array([bits[i] for i in range(len(bits))], dtype=bool)
+    from dclab_hyperlut.solver.steady import bit_mask
+    return bit_mask(model.free_dofs())
 
 
 def free_jacobian(model):

@@ -29,12 +29,12 @@ def softest_mode(model, iterations: int = ITERATIONS, seed: int = 0):
     """Eigenvalue of smallest modulus of the coupled Jacobian at the
     current state, by inverse iteration, and its eigenvector (a vector
     of the model's space)"""
-    from dclab_hyperlut.solver.steady import sparse_inverse
+    from dclab_hyperlut.solver.steady import bit_mask, sparse_inverse
     vec = model.gf.vec
     model.a.AssembleLinearization(vec)
     free = model.free_dofs()
     inv = sparse_inverse(model.a.mat, free, model.inverses)
-    mask = np.array([free[i] for i in range(len(vec))], dtype=bool)
+    mask = bit_mask(free)
     x = vec.CreateVector()
     y = vec.CreateVector()
     rng = np.random.default_rng(seed)

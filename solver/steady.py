@@ -97,6 +97,11 @@ def chord_steps(contraction: float | None) -> Iterator[float]:
         CHORD_CONTRACTION = before
 
 
+def bit_mask(bits) -> np.ndarray:
+    """An NGSolve BitArray as a boolean array"""
+    return np.array([bits[i] for i in range(len(bits))], dtype=bool)
+
+
 class SolverError(RuntimeError):
     """The steady state was not found (see the message for why)"""
 
@@ -502,13 +507,10 @@ class SteadyFSI:
             ``"all"`` and ``"field <k>"`` (the space's components) [-]
         """
         vec = self.gf.vec
-        bits = self.free_dofs()
-        free = np.array([bits[i] for i in range(len(bits))], dtype=bool)
+        free = bit_mask(self.free_dofs())
         drawn = free
         if self.condensed:
-            coupling = self.X.FreeDofs(True)
-            drawn = free & np.array([coupling[i] for i in range(len(bits))],
-                                    dtype=bool)
+            drawn = free & bit_mask(self.X.FreeDofs(True))
         u0 = vec.FV().NumPy().copy()
         sizes = [len(c.vec) for c in self.gf.components]
         starts = np.cumsum([0] + sizes)
