@@ -237,6 +237,8 @@ for i in itertools.count(int(sys.argv[2])):
     res = RunResult(scene=scene.with_(emodulus=i).as_dict(),
                     converged=True, deform=0.01, contour=[[0.0, 1.0]] * 2000)
     append_runs(sys.argv[1], [run_record(res, contour=True)])
+    if i == int(sys.argv[2]):
+        print("appended", flush=True)
 """
 
 
@@ -250,7 +252,8 @@ def test_store_survives_kill_during_appends(tmp_path):
     for delay in (0.3, 0.6, 0.45):
         proc = subprocess.Popen([sys.executable, str(script), str(store),
                                  str(before + 1)], stdout=subprocess.PIPE)
-        proc.stdout.readline()
+        proc.stdout.readline()  # ready
+        proc.stdout.readline()  # one append done, however loaded the machine
         time.sleep(delay)
         proc.send_signal(signal.SIGKILL)
         proc.wait()
