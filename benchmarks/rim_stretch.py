@@ -86,21 +86,33 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
 def first_mesh_states(description: str, emoduli: list[float]):
     """The seed cell's converged states on its first mesh, stiff to soft
 
-    Parses ``--resolution``, ``--radius`` and ``--emoduli`` (default
-    `emoduli`), solves the stiff start, then steps through the moduli
+    Parses ``--resolution``, ``--radius``, ``--cell`` (the cell's element
+    size over its radius instead of the preset's) and ``--emoduli``
+    (default `emoduli`), solves the stiff start, then steps through the moduli
     with Newton's method and yields ``(E, model)`` for each converged
     state; the first one that does not converge gets a table row and
     ends it.
     """
+    import dataclasses
+    from dclab_hyperlut.solver.mesh3d import MeshSpec3D
     from dclab_hyperlut.solver.scene import Scene
     from dclab_hyperlut.solver.square import SquareFSI
     ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
+    ap.add_argument("--cell", type=float, default=None,
+                    help="the cell's element size over its radius")
     ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
     args = ap.parse_args()
-    model = SquareFSI(Scene(geometry="square", resolution=args.resolution,
-                            radius=args.radius))
+    scene = Scene(geometry="square", resolution=args.resolution,
+                  radius=args.radius)
+    spec = MeshSpec3D.from_preset(scene.channel_width / 2, scene.radius,
+                                  scene.resolution)
+    if args.cell is not None:
+        spec = dataclasses.replace(spec, h_cell=args.cell * scene.radius)
+    print(f"cell element size {spec.h_cell:.3f} um, wall "
+          f"{spec.h_wall:.3f} um", flush=True)
+    model = SquareFSI(scene, spec=spec)
     if not model.stiff_start().converged:
         raise SystemExit("the stiff start did not converge")
     for emod in sorted(args.emoduli, reverse=True):
