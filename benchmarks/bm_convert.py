@@ -33,7 +33,7 @@ def main() -> None:
         folder.mkdir()
         for i in range(args.files):
             write_example_rtdc(folder / f"m{i:03d}.rtdc", size=n, seed=i)
-        print(f"| files x events | jobs | seconds | files/s | events/s |")
+        print("| files x events | jobs | seconds | files/s | events/s |")
         print("|---|---|---|---|---|")
         for jobs in sorted({1, args.jobs}):
             out = pathlib.Path(tmp) / f"out{jobs}"

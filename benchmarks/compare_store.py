@@ -75,7 +75,6 @@ def main() -> None:
             lut_data=ref, method="exact")
     ok["ratio"] = ok["emodulus"].to_numpy() / e_ref
     inside = ok[np.isfinite(ok["ratio"])]
-    dev = np.abs(inside["ratio"] - 1)
     limit = ("" if args.max_deform is None
              else f" and D <= {args.max_deform:g}")
     if args.deform_offset:

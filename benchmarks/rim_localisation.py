@@ -27,6 +27,10 @@ Run it at two or more cell sizes (``--resolution``, ``--cell``) and
 compare the rows of the same modulus: a width that shrinks with h, and
 a curvature that grows as 1/h, is localisation.
 
+``--surface-tension G`` [mN/m] adds a uniform tension of the cell's
+surface (a cortex, not in the solver's model), which penalises the
+kink's extra surface.
+
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/rim_localisation.py \\
@@ -127,7 +131,8 @@ def rim_measures(model) -> dict:
 
 def main() -> None:
     from dclab_hyperlut.solver.square import measure
-    states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.2, 1.8])
+    states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.2, 1.8],
+                               surface_tension=True)
     print("| E [kPa] | D | smallest meridional stretch | polar [deg] | "
           "half-peak width [deg] | width / h | most concave kappa r | "
           "its polar [deg] | concave arc [um] | largest kink [deg] | "

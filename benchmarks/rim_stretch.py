@@ -83,12 +83,38 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
             np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
 
 
-def first_mesh_states(description: str, emoduli: list[float]):
+def add_surface_tension(model, tension: float) -> None:
+    """Add a uniform tension of the cell's surface (a cortex; not in the
+    solver's model) to a first-mesh square model's equations
+
+    The energy ``tension x area`` of the current interface, the area
+    from the interface's surface gradient of the displacement:
+    ``dA / dA0 = sqrt(det(Fs^T Fs + N N^T))``, ``Fs = P + grad_s d``.
+
+    Parameters
+    ----------
+    tension
+        [mN/m] (1 mN/m = 1000 Pa um in the solver's units)
+    """
+    import ngsolve as ng
+    d = model.X.TrialFunction()[2]
+    N = ng.specialcf.normal(3)
+    NN = ng.OuterProduct(N, N)
+    Fs = ng.Id(3) - NN + ng.Grad(d).Trace()
+    area = ng.sqrt(ng.Det(Fs.trans * Fs + NN))
+    model.a += ng.Variation(tension * 1e3 * area * ng.ds(
+        definedon=model.mesh.Boundaries("interface")))
+
+
+def first_mesh_states(description: str, emoduli: list[float],
+                      surface_tension: bool = False):
     """The seed cell's converged states on its first mesh, stiff to soft
 
     Parses ``--resolution``, ``--radius``, ``--cell`` (the cell's element
     size over its radius instead of the preset's) and ``--emoduli``
-    (default `emoduli`), solves the stiff start, then steps through the moduli
+    (default `emoduli`), and with `surface_tension` also
+    ``--surface-tension`` [mN/m] (:func:`add_surface_tension`), solves
+    the stiff start, then steps through the moduli
     with Newton's method and yields ``(E, model)`` for each converged
     state; the first one that does not converge gets a table row and
     ends it.
@@ -103,6 +129,9 @@ def first_mesh_states(description: str, emoduli: list[float]):
     ap.add_argument("--cell", type=float, default=None,
                     help="the cell's element size over its radius")
     ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
+    if surface_tension:
+        ap.add_argument("--surface-tension", type=float, default=0.0,
+                        help="tension of the cell's surface [mN/m]")
     args = ap.parse_args()
     scene = Scene(geometry="square", resolution=args.resolution,
                   radius=args.radius)
@@ -113,6 +142,8 @@ def first_mesh_states(description: str, emoduli: list[float]):
     print(f"cell element size {spec.h_cell:.3f} um, wall "
           f"{spec.h_wall:.3f} um", flush=True)
     model = SquareFSI(scene, spec=spec)
+    if surface_tension and args.surface_tension:
+        add_surface_tension(model, args.surface_tension)
     if not model.stiff_start().converged:
         raise SystemExit("the stiff start did not converge")
     for emod in sorted(args.emoduli, reverse=True):
