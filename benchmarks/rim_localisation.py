@@ -1,5 +1,6 @@
 """Whether the seed cell's rear rim localises to the mesh's scale, on the
-first mesh (docs/square.md, "The rear rim localises")
+first mesh (docs/square.md, "The rear rim collapses onto one element
+edge")
 
 A crease (Hong, Zhao and Suo 2009) is a non-linear surface instability
 with no linear precursor: the surface's compression and curvature
@@ -40,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rim_stretch import first_mesh_states
+from rim_stretch import first_mesh_states, material_points
 
 #: Polar angles of the outline's material points [degrees]
 POLAR = np.linspace(60, 178, 1181)
@@ -62,10 +63,8 @@ def outline(model, polar=POLAR, depth=DEPTH):
     import ngsolve as ng
     if model.reference_map is not None:
         raise ValueError("the first mesh only (the mesh is the sphere)")
-    th = np.radians(polar)
-    r = depth * model.scene.radius
-    X = np.column_stack([r * np.cos(th), r * np.sin(th), np.zeros_like(th)])
-    mp = model.mesh(X[:, 0], X[:, 1], X[:, 2])
+    th, _, normal, mp = material_points(model, polar, [0.0], depth)
+    X = depth * model.scene.radius * normal
     d = model.gf.components[2]
     disp = np.asarray(d(mp)).reshape(-1, 3)
     F = np.asarray((ng.Id(3) + ng.Grad(d))(mp)).reshape(-1, 3, 3)
