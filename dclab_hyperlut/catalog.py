@@ -16,9 +16,12 @@ import threading
 from .errors import LUTError
 from .table import LookupTable, file_digest
 
-#: Table used when none is given and lut_data/ holds no square-channel
-#: table (it ships HE-3D-NGS-26, issue #5): dclab's HE-3D-FEM-22
-FALLBACK_LUT = "HE-3D-FEM-22"
+#: Table used when none is given: dclab's square-channel table. This
+#: package's own square-channel table becomes the default once its support
+#: covers HE-3D-FEM-22's (at least 99 % of its records with D > 5e-4 and
+#: 99.5 % of ``dclab-hyperlut example``'s events with a finite modulus), so
+#: that the default never gives more NaN than dclab's table.
+DEFAULT_LUT = "HE-3D-FEM-22"
 
 _cache: dict[tuple, LookupTable] = {}
 _cache_lock = threading.Lock()
@@ -39,10 +42,8 @@ def lut_data_files() -> dict[str, pathlib.Path]:
 
 
 def default_lut() -> str:
-    """Identifier of the default table (see :const:`FALLBACK_LUT`)"""
-    ours = [ident for ident, path in lut_data_files().items()
-            if load_table(path, source="lut_data").geometry == "square"]
-    return ours[0] if ours else FALLBACK_LUT
+    """Identifier of the default table (see :const:`DEFAULT_LUT`)"""
+    return DEFAULT_LUT
 
 
 def dclab_identifiers() -> list[str]:

@@ -2,7 +2,9 @@
 import json
 import subprocess
 import sys
+import warnings
 
+import numpy as np
 import pytest
 
 from dclab_hyperlut import __version__, cli, default_lut
@@ -31,9 +33,8 @@ def test_luts_json(capsys):
 
 
 def test_luts_lists_the_regenerated_tables(capsys):
-    """lut_data/ ships the cylinder's and the square channel's tables
-    (issues #4, #5), in the scene of dclab's HE-2D/3D-FEM-22, and the
-    square channel's is the default of convert, emodulus and example"""
+    """lut_data/ ships the cylinder's and the square channel's tables,
+    in the scene of dclab's HE-2D/3D-FEM-22"""
     assert cli.main(["luts", "--json"]) == 0
     by_id = {i["identifier"]: i
              for i in json.loads(capsys.readouterr().out)}
@@ -43,7 +44,32 @@ def test_luts_lists_the_regenerated_tables(capsys):
         assert info["source"] == "lut_data"
         assert info["geometry"] == geometry
         assert info["material"] == by_id["HE-3D-FEM-22"]["material"]
-    assert default_lut() == "HE-3D-NGS-26"
+
+
+def test_default_gives_no_more_nan_than_dclab():
+    """The default square table is ours only once it gives a modulus to
+    at least 99.5 % of the example's events; never more NaN than dclab's
+    HE-3D-FEM-22"""
+    from dclab_hyperlut import example, get_emodulus
+    feats = example.example_events(size=20000, seed=1)
+    kwargs = dict(medium=example.EXAMPLE_SETUP["medium"],
+                  channel_width=20, flow_rate=0.04,
+                  px_um=example.EXAMPLE_PIXEL_SIZE, temperature=24.0,
+                  visc_model="buyukurganci-2022")
+    cells = np.isfinite(feats["emodulus_true"])  # not the debris
+    finite = {}
+    for lut in ("HE-3D-NGS-26", "HE-3D-FEM-22", default_lut()):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            emod = get_emodulus(feats["deform"][cells],
+                                feats["area_um"][cells], lut_data=lut,
+                                **kwargs)
+        finite[lut] = np.isfinite(emod).mean()
+    assert finite["HE-3D-FEM-22"] > 0.995
+    assert finite[default_lut()] >= finite["HE-3D-FEM-22"]
+    ours_covers = finite["HE-3D-NGS-26"] >= 0.995
+    assert default_lut() == ("HE-3D-NGS-26" if ours_covers
+                             else "HE-3D-FEM-22")
 
 
 def test_luts_text(capsys):

@@ -36,10 +36,8 @@ def add_parser(subparsers) -> None:
                     help="write the outputs here (mirroring the folder "
                          "tree with -r) instead of next to the inputs")
     ap.add_argument("--lut", metavar="ID_OR_PATH",
-                    help="look-up table (default: this package's "
-                         "square-channel table HE-3D-NGS-26, "
-                         "HE-3D-FEM-22 if lut_data/ holds none; see "
-                         "'dclab-hyperlut luts')")
+                    help="look-up table (default: dclab's square-channel "
+                         "table HE-3D-FEM-22; see 'dclab-hyperlut luts')")
     medium = ap.add_mutually_exclusive_group()
     medium.add_argument("--medium", help="medium name, e.g. '0.59%% MC-PBS'")
     medium.add_argument("--viscosity", type=float, metavar="MPA_S",
