@@ -4,7 +4,10 @@ Importing the package registers the tables in lut_data/ with dclab, so
 that ``ds.config["calculation"]["emodulus lut"] = "<identifier>"`` makes
 dclab's own ``ds["emodulus"]`` use them.
 """
-from ._version import __version__  # noqa: F401
+from ._source_tree import sibling_path as _sibling_path
+__path__ += _sibling_path(__path__[0])  # noqa: F821 (lut_data/, solver/)
+
+from ._version import __version__  # noqa: F401,E402
 from .catalog import (available_tables, default_lut, load_table,  # noqa
                       register_with_dclab)
 from .compute import get_emodulus  # noqa: F401

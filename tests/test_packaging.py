@@ -67,10 +67,15 @@ def install_and_probe(tmp_path, *pip_args) -> dict:
         "\n".join(outer) + "\n")
     pip("--python", str(python), "install", "--no-deps",
         "--no-build-isolation", *pip_args)
+    return probe(python, cwd=tmp_path)
+
+
+def probe(python: pathlib.Path, cwd: pathlib.Path) -> dict:
+    """Where `python` run in `cwd` finds the package and its tables"""
     proc = subprocess.run(
-        [str(python), "-c", PROBE], cwd=tmp_path, capture_output=True,
-        text=True, env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path),
-                        "XDG_CACHE_HOME": str(tmp_path / "cache")})
+        [str(python), "-c", PROBE], cwd=cwd, capture_output=True,
+        text=True, env={"PATH": "/usr/bin:/bin", "HOME": str(cwd),
+                        "XDG_CACHE_HOME": str(cwd / ".cache")})
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
@@ -89,6 +94,13 @@ def test_wheel(source, tmp_path):
     assert info["lut_data"].startswith(site)
     assert info["tables"] == ["TEST-PKG-01"]
     assert "TEST-PKG-01" in info["registered"]
+    # from the source tree's root the source folder shadows the wheel:
+    # its lut_data/ and solver/ are found beside it
+    python = tmp_path / "venv" / "bin" / "python"
+    info = probe(python, cwd=source)
+    assert info["file"] == str(source / "dclab_hyperlut" / "__init__.py")
+    assert pathlib.Path(info["lut_data"]) == source / "lut_data"
+    assert info["tables"] == ["TEST-PKG-01"]
 
 
 def test_editable(source, tmp_path):
@@ -97,3 +109,5 @@ def test_editable(source, tmp_path):
     assert pathlib.Path(info["lut_data"]) == source / "lut_data"
     assert info["tables"] == ["TEST-PKG-01"]
     assert "TEST-PKG-01" in info["registered"]
+    python = tmp_path / "venv" / "bin" / "python"
+    assert probe(python, cwd=source)["tables"] == ["TEST-PKG-01"]
