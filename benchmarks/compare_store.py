@@ -29,7 +29,7 @@ import numpy as np
 
 from dclab_hyperlut import get_emodulus
 from dclab_hyperlut.catalog import load_table
-from dclab_hyperlut.solver.store import read_runs
+from dclab_hyperlut.solver.campaign.store import read_runs
 
 
 def main() -> None:

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import LinearNDInterpolator
 
 from dclab_hyperlut.catalog import load_table
-from dclab_hyperlut.solver.store import read_runs
+from dclab_hyperlut.solver.campaign.store import read_runs
 
 
 def main() -> None:

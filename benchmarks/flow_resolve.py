@@ -33,10 +33,13 @@ import time
 
 import numpy as np
 
-from dclab_hyperlut.solver import Scene, steady
-from dclab_hyperlut.solver.run import model_for
-from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
-from dclab_hyperlut.solver.remesh import remesh, settle
+from dclab_hyperlut.solver.core import newton
+from dclab_hyperlut.solver import Scene
+
+from dclab_hyperlut.solver.core import steady_fsi as steady
+from dclab_hyperlut.solver.core.continuation import model_for
+from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
+from dclab_hyperlut.solver.cylinder.remesh_whole import remesh, settle
 
 
 class _Captured(Exception):
@@ -100,7 +103,7 @@ def main() -> None:
                     choices=["cylinder", "square"])
     args = ap.parse_args()
     if args.geometry == "square":
-        from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid as r3
+        from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid as r3
         ways = (r3,)
     else:
         ways = (remesh_fluid, remesh)
@@ -123,7 +126,7 @@ def main() -> None:
                 for name in out:
                     new.gf.vec.FV().NumPy()[:] = start
                     t0 = time.perf_counter()
-                    with steady.chord_steps(args.chord_contraction):
+                    with newton.chord_steps(args.chord_contraction):
                         if name == "stokes":
                             rep = new.solve_flow()
                         else:
@@ -133,7 +136,7 @@ def main() -> None:
                     steps[name] = (rep.iterations, rep.converged)
                     flows[name] = new.gf.vec.FV().NumPy()[:nflow].copy()
                     if name not in coupled:
-                        with steady.chord_steps(args.chord_contraction):
+                        with newton.chord_steps(args.chord_contraction):
                             if way is remesh:
                                 try:
                                     settle(new)

@@ -45,7 +45,7 @@ def permutation_parity(perm: np.ndarray) -> int:
 
 def free_mask(model) -> np.ndarray:
     """The model's free dofs as a boolean array"""
-    from dclab_hyperlut.solver.steady import bit_mask
+    from dclab_hyperlut.solver.core.linear_algebra import bit_mask
     return bit_mask(model.free_dofs())
 
 
@@ -98,7 +98,7 @@ def where_on_surface(model, free: np.ndarray, vec: np.ndarray) -> str:
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.shape import measure
     states = first_mesh_states(__doc__.splitlines()[0],
                                [5, 3, 2.5, 2.2, 2, 1.9, 1.8, 1.7])
     print("| E [kPa] | D | smallest fluid J | sign det J | log10 abs det J "

@@ -22,8 +22,8 @@ import warnings
 from dclab.features.emodulus import get_emodulus
 
 from dclab_hyperlut.solver import Fluid, Scene
-from dclab_hyperlut.solver.run import continuation
-from dclab_hyperlut.solver.solid_law import SOLID_LAWS
+from dclab_hyperlut.solver.core.continuation import continuation
+from dclab_hyperlut.solver.core.solid_law import SOLID_LAWS
 
 
 def main() -> None:

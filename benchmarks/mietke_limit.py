@@ -158,8 +158,8 @@ def parse_variant(text: str) -> dict:
 def with_spec(length: float | None = None, far: float | None = None):
     """AxisymmetricFSI built with the preset's MeshSpec, some fields
     replaced: half length `length` channel radii, far-field size `far`"""
-    from dclab_hyperlut.solver import axisym
-    from dclab_hyperlut.solver.mesh import MeshSpec
+    from dclab_hyperlut.solver.cylinder import model as axisym
+    from dclab_hyperlut.solver.cylinder.mesh import MeshSpec
     original = axisym.AxisymmetricFSI
 
     class WithSpec(original):
@@ -186,8 +186,8 @@ def with_spec(length: float | None = None, far: float | None = None):
 def run_variant(variant: dict, radius: float, emoduli) -> list[dict]:
     """One continuation through `emoduli` for one radius and variant"""
     from dclab_hyperlut.solver import Scene
-    from dclab_hyperlut.solver.run import continuation
-    from dclab_hyperlut.solver.scene import Fluid
+    from dclab_hyperlut.solver.core.continuation import continuation
+    from dclab_hyperlut.solver.core.scene import Fluid
     fluid = Fluid(model="newtonian", viscosity=ETA_MPAS, m=None, n=None)
     scene = Scene(material="linear-elastic", fluid=fluid,
                   channel_width=W_UM, flow_rate=Q_ULS, radius=radius,

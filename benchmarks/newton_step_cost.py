@@ -19,7 +19,7 @@ import argparse
 import time
 
 from dclab_hyperlut.solver import Scene
-from dclab_hyperlut.solver.steady import sparse_inverse
+from dclab_hyperlut.solver.core.linear_algebra import sparse_inverse
 
 
 def main() -> None:
@@ -29,7 +29,7 @@ def main() -> None:
                     choices=["coarse", "medium", "fine"])
     ap.add_argument("--repeat", type=int, default=2)
     args = ap.parse_args()
-    from dclab_hyperlut.solver.square import SquareFSI
+    from dclab_hyperlut.solver.square.model import SquareFSI
     scene = Scene(geometry="square", radius=args.radius,
                   resolution=args.resolution)
     t0 = time.perf_counter()

@@ -35,7 +35,7 @@ import math
 import numpy as np
 from dclab.features.emodulus import load_lut
 
-from dclab_hyperlut.solver.store import read_runs
+from dclab_hyperlut.solver.campaign.store import read_runs
 
 #: The radius grids of the reference tables: first radius [µm], step in
 #: r² [µm²], the stiff isoelastic [kPa] on which record k (by area) is

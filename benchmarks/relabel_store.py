@@ -3,7 +3,7 @@
 The runs of ``lut_data/stores/LE-2D-NGS-validation-coarse.h5`` (now
 ``LE-2D-NGS-validation-svk-coarse.h5``; session 7) were computed with Saint Venant-Kirchhoff under the name "linear-elastic",
 which now names Hooke's law in the Euler-Almansi strain
-(:mod:`dclab_hyperlut.solver.solid_law`). This rewrites the store with
+(:mod:`dclab_hyperlut.solver.core.solid_law`). This rewrites the store with
 the scenes' ``material`` renamed and the run and family keys computed
 anew; every other column, the contours and the row order are kept. The
 old file is kept beside it with the suffix ``.bak`` until the new one is
@@ -23,7 +23,7 @@ import math
 import pathlib
 import shutil
 
-from dclab_hyperlut.solver.store import (append_runs, family_key,
+from dclab_hyperlut.solver.campaign.store import (append_runs, family_key,
                                          read_runs, run_key)
 
 

@@ -14,7 +14,7 @@ import sys
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from dclab_hyperlut.solver import run, sampling  # noqa: E402
-from dclab_hyperlut.solver.scene import Scene  # noqa: E402
+from dclab_hyperlut.solver.core.scene import Scene  # noqa: E402
 
 
 def main() -> None:

@@ -21,7 +21,7 @@ import argparse
 import math
 
 from dclab_hyperlut.solver import Scene
-from dclab_hyperlut.solver.run import continuation
+from dclab_hyperlut.solver.core.continuation import continuation
 
 PRESETS = ("coarse", "medium", "fine")
 

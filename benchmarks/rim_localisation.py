@@ -129,7 +129,7 @@ def rim_measures(model) -> dict:
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.shape import measure
     states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.2, 1.8],
                                surface_tension=True)
     print("| E [kPa] | D | smallest meridional stretch | polar [deg] | "

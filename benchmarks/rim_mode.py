@@ -29,7 +29,8 @@ def softest_mode(model, iterations: int = ITERATIONS, seed: int = 0):
     """Eigenvalue of smallest modulus of the coupled Jacobian at the
     current state, by inverse iteration, and its eigenvector (a vector
     of the model's space)"""
-    from dclab_hyperlut.solver.steady import bit_mask, sparse_inverse
+    from dclab_hyperlut.solver.core.linear_algebra import (
+        bit_mask, sparse_inverse)
     vec = model.gf.vec
     model.a.AssembleLinearization(vec)
     free = model.free_dofs()
@@ -63,7 +64,7 @@ def mode_on_surface(model, mode, polar=POLAR, azimuth=AZIMUTH):
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.shape import measure
     states = first_mesh_states(__doc__.splitlines()[0],
                                [5, 3, 2.5, 2.2, 2, 1.8, 1.7])
     print("| E [kPa] | D | smallest eigenvalue / first | mode's largest "

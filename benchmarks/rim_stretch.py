@@ -120,9 +120,9 @@ def first_mesh_states(description: str, emoduli: list[float],
     ends it.
     """
     import dataclasses
-    from dclab_hyperlut.solver.mesh3d import MeshSpec3D
-    from dclab_hyperlut.solver.scene import Scene
-    from dclab_hyperlut.solver.square import SquareFSI
+    from dclab_hyperlut.solver.square.mesh import MeshSpec3D
+    from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.square.model import SquareFSI
     ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
@@ -156,7 +156,7 @@ def first_mesh_states(description: str, emoduli: list[float],
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.shape import measure
     states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.5, 2.2])
     print("| E [kPa] | D | smallest stretch | polar [deg] | azimuth [deg] "
           "| meridional | hoop | min fluid J |")

@@ -15,7 +15,7 @@ import dataclasses
 import time
 
 from dclab_hyperlut.solver import Scene
-from dclab_hyperlut.solver.run import continuation
+from dclab_hyperlut.solver.core.continuation import continuation
 
 
 def main() -> None:

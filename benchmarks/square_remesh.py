@@ -2,7 +2,7 @@
 converged state (docs/square.md)
 
 The seed cell (coarse preset by default) is solved at E, remeshed
-(:func:`dclab_hyperlut.solver.fluid_remesh3d.remesh_fluid`) and solved
+(:func:`dclab_hyperlut.solver.square.remesh.remesh_fluid.remesh_fluid`) and solved
 again; prints D, volume, Newton steps and the smallest mesh Jacobian
 before and after.
 
@@ -16,10 +16,11 @@ from __future__ import annotations
 import argparse
 import time
 
+from dclab_hyperlut.solver.cylinder import remesh_whole
+from dclab_hyperlut.solver.square import shape
 from dclab_hyperlut.solver import Scene
-from dclab_hyperlut.solver import fluid_remesh3d, square
-
-
+from dclab_hyperlut.solver.remesh_whole.remesh import remesh_fluid as fluid_remesh3d
+from dclab_hyperlut.solver.square import model as square
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--emodulus", type=float, default=3.0)
@@ -33,13 +34,13 @@ def main() -> None:
         rep = model.newton(maxit=30)
         if not rep.converged:
             raise SystemExit(f"not converged at {e} kPa: {rep.reason}")
-    before = square.measure(model).shape
+    before = shape.measure(model).shape
     print(f"before: D {before.deform:.7f} volume {before.volume:.6f} "
           f"dofs {model.X.ndof} min J {model.min_jacobian():.3f}")
     t0 = time.perf_counter()
     new = fluid_remesh3d.remesh_fluid(model)
     rep = new.newton(maxit=30)
-    after = square.measure(new).shape
+    after = shape.measure(new).shape
     info = new.remesh_info
     print(f"after: D {after.deform:.7f} ({after.deform / before.deform - 1:+.2%}) "
           f"volume {after.volume:.6f} ({after.volume / before.volume - 1:+.1e}) "

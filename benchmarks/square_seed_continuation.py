@@ -1,7 +1,7 @@
 """The seed cell's continuation in the square channel, against the
 reference's own runs of the cell (docs/square.md)
 
-Runs :func:`dclab_hyperlut.solver.run.continuation` for the seed cell
+Runs :func:`dclab_hyperlut.solver.core.continuation.continuation` for the seed cell
 (r = 7.82 um, default scene) through the given moduli, with the fluid
 remeshing's midpoint centring on or off
 (:data:`.fluid_remesh3d.CENTRE_MIDPOINTS`), and prints per modulus D,
@@ -28,9 +28,9 @@ SEED_RADIUS = 7.82  # [um]
 
 
 def main() -> None:
-    from dclab_hyperlut.solver import fluid_remesh3d
-    from dclab_hyperlut.solver.run import continuation
-    from dclab_hyperlut.solver.scene import Scene
+    from dclab_hyperlut.solver.square.remesh import remesh_fluid as fluid_remesh3d
+    from dclab_hyperlut.solver.core.continuation import continuation
+    from dclab_hyperlut.solver.core.scene import Scene
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", default="medium")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)

@@ -31,10 +31,12 @@ import dataclasses
 import time
 
 import dclab_hyperlut as dh
+from dclab_hyperlut.solver.square import mesh
+from dclab_hyperlut.solver.square import rigid_speed
+from dclab_hyperlut.solver.square import shape
 from dclab_hyperlut.solver import Fluid, Scene
-from dclab_hyperlut.solver import duct, square
-
-
+from dclab_hyperlut.solver.square import duct_flow as duct
+from dclab_hyperlut.solver.square import model as square
 def rigid(resolutions: list[str], radii: list[float]) -> None:
     print("| r [um] | Faxen U/w_max | preset | domain | U/w_max | dofs | s |")
     print("|---|---|---|---|---|---|---|")
@@ -46,14 +48,14 @@ def rigid(resolutions: list[str], radii: list[float]) -> None:
             / flow.max_speed
         for res in resolutions:
             for domain in ("eighth", "quarter"):
-                out = square.rigid_cell_speed(scene.with_(resolution=res),
+                out = rigid_speed.rigid_cell_speed(scene.with_(resolution=res),
                                               domain)
                 print(f"| {r} | {faxen:.5f} | {res} | {domain} | "
                       f"{out.cell_speed / out.max_speed:.5f} | {out.ndof} | "
                       f"{out.seconds:.1f} |", flush=True)
 
 
-def seed(runs: list[tuple[str, "square.MeshSpec3D"]],
+def seed(runs: list[tuple[str, "mesh.MeshSpec3D"]],
          emoduli: list[float]) -> None:
     """One continuation per mesh of `runs` (label, sizes), a table row
     per modulus"""
@@ -78,7 +80,7 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D"]],
                       f"{rep.reason}, smallest mesh Jacobian "
                       f"{model.min_jacobian():.2f} | | | | | | | |")
                 break
-            sh = square.measure(model)
+            sh = shape.measure(model)
             ref = float(dh.get_emodulus(
                 sh.shape.deform, sh.shape.area_um,
                 medium=table.reference_viscosity, channel_width=20,
@@ -92,22 +94,22 @@ def seed(runs: list[tuple[str, "square.MeshSpec3D"]],
                   f"{time.perf_counter() - t0:.0f} |", flush=True)
 
 
-def seed_spec(resolution: str, wall: str) -> "square.MeshSpec3D":
+def seed_spec(resolution: str, wall: str) -> "mesh.MeshSpec3D":
     """The seed cell's mesh sizes of a preset with a wall sizing"""
     return dataclasses.replace(
-        square.MeshSpec3D.from_preset(10.0, 7.82, resolution),
+        mesh.MeshSpec3D.from_preset(10.0, 7.82, resolution),
         wall_grading=wall == "graded")
 
 
 def preset_runs(resolutions: list[str], walls: list[str]
-                ) -> list[tuple[str, "square.MeshSpec3D"]]:
+                ) -> list[tuple[str, "mesh.MeshSpec3D"]]:
     """The seed cell's mesh of each preset with each wall sizing"""
     return [(f"{res}, wall {wall}", seed_spec(res, wall))
             for res in resolutions for wall in walls]
 
 
 def refined(resolution: str, scales: list[float], sizes: list[str],
-            wall: str = "graded") -> list[tuple[str, "square.MeshSpec3D"]]:
+            wall: str = "graded") -> list[tuple[str, "mesh.MeshSpec3D"]]:
     """The preset's mesh with the element `sizes` ("cell": on and in the
     cell, with the wall band; "far"; "gap": the wall band alone)
     multiplied by each of `scales`"""

@@ -1,6 +1,6 @@
 """The square channel's fluid mesh held at the wall or sliding along it
 
-One model per setting of :data:`dclab_hyperlut.solver.square.WALL_SLIP`:
+One model per setting of :data:`dclab_hyperlut.solver.square.model.WALL_SLIP`:
 the stiff start, then one Newton solve per modulus from the previous
 state, no remeshing, until the first solve that fails. Prints D, the
 fluid mesh's smallest Jacobian, and where it is, per modulus; with
@@ -36,7 +36,8 @@ def worst_point(model) -> tuple[float, np.ndarray]:
 def plane_lines(model) -> list[np.ndarray]:
     """Edges (current positions, P2) of the mirror plane z = 0's triangles"""
     import ngsolve as ng
-    from dclab_hyperlut.solver.fluid_remesh3d import _TRIG_VERTICES
+    from dclab_hyperlut.solver.square import shape
+    from dclab_hyperlut.solver.core.topology import TRIG_VERTICES as _TRIG_VERTICES
     t = np.linspace(0.0, 1.0, 9)
     rule = []
     for i, j in ((0, 1), (1, 2), (2, 0)):
@@ -51,8 +52,8 @@ def plane_lines(model) -> list[np.ndarray]:
 
 
 def run(resolution: str, emoduli: list[float], slip: bool):
-    from dclab_hyperlut.solver import square
-    from dclab_hyperlut.solver.scene import Scene
+    from dclab_hyperlut.solver.square import model as square
+    from dclab_hyperlut.solver.core.scene import Scene
     square.WALL_SLIP = slip
     model = square.SquareFSI(Scene(geometry="square", resolution=resolution,
                                    emodulus=emoduli[0]))
@@ -69,7 +70,7 @@ def run(resolution: str, emoduli: list[float], slip: bool):
         rep = model.newton()
         sec = time.perf_counter() - t0
         jmin, at = worst_point(model)
-        dform = (square.measure(model).shape.deform if rep.converged
+        dform = (shape.measure(model).shape.deform if rep.converged
                  else float("nan"))
         print(f"| {emod:g} | {rep.converged} | {dform:.5f} | {jmin:.3f} "
               f"| {np.round(at, 2).tolist()} | {rep.iterations} "

@@ -27,10 +27,12 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from stall_stretch import principal_stretches, surface_stretches  # noqa
 
-from dclab_hyperlut.solver import Scene, run
-from dclab_hyperlut.solver.campaign import moduli_reached
-from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
-from dclab_hyperlut.solver.remesh import remesh
+from dclab_hyperlut.solver import Scene
+
+from dclab_hyperlut.solver.core import continuation as run
+from dclab_hyperlut.solver.campaign.runner import moduli_reached
+from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
+from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
 
 r, res, chord, out = (float(sys.argv[1]), sys.argv[2], float(sys.argv[3]),
                       sys.argv[4])

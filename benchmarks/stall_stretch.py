@@ -26,8 +26,10 @@ import json
 
 import numpy as np
 
-from dclab_hyperlut.solver import Scene, run
-from dclab_hyperlut.solver.remesh import (deformed_contour, evaluate,
+from dclab_hyperlut.solver import Scene
+
+from dclab_hyperlut.solver.core import continuation as run
+from dclab_hyperlut.solver.cylinder.remesh_whole import (deformed_contour, evaluate,
                                           interface_reference_points,
                                           towards_centre)
 

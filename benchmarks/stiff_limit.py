@@ -29,7 +29,7 @@ import argparse
 
 import numpy as np
 
-from dclab_hyperlut.solver.store import read_runs
+from dclab_hyperlut.solver.campaign.store import read_runs
 from table_ratio import modulus
 
 

@@ -24,7 +24,7 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from dclab_hyperlut.solver.store import read_runs
+from dclab_hyperlut.solver.campaign.store import read_runs
 
 BANDS = ((5e-4, 0.005), (0.005, 0.02), (0.02, 0.05), (0.05, 0.2),
          (5e-4, 0.2))

@@ -6,7 +6,7 @@ radius, 134 radii from 3.09 µm). A campaign of `nr` radii x `ne` moduli
 is imitated by taking `nr` of those radii (equidistant in index, so in
 r²) and the reference moduli nearest to `ne` equidistant in E^-1/2;
 its table is those runs (raw) or those runs densified by
-:func:`dclab_hyperlut.solver.densify.densify`. Both are looked up like
+:func:`dclab_hyperlut.solver.tables.densify.densify`. Both are looked up like
 dclab does (linear interpolation on the Delaunay triangulation of the
 normalised (area, deformation) plane) at every tracked record with D >
 5e-4 inside the table's hull, and |E / E_true - 1| is summarised by
@@ -27,7 +27,7 @@ import pandas as pd
 from dclab.features.emodulus import load_lut
 from scipy.interpolate import LinearNDInterpolator
 
-from dclab_hyperlut.solver.densify import densify
+from dclab_hyperlut.solver.tables.densify import densify
 from reference_runs import GRIDS, track
 
 BANDS = ((5e-4, 2e-3), (2e-3, 5e-3), (5e-3, 0.02), (0.02, 0.2))

@@ -6,7 +6,7 @@ does), with the solver's DEBUG log on stderr, each line prefixed by the
 milliseconds since the start; one ``RESULT`` JSON line per result on
 stdout; at the end the seconds spent in continuation steps, in
 successful and in failed remeshings (the time up to each event of
-``dclab_hyperlut.solver.run``'s log, attributed to that event), and the
+``dclab_hyperlut.solver.core.continuation``'s log, attributed to that event), and the
 unknowns after each remeshing.
 
 Usage::
@@ -23,8 +23,10 @@ import json
 import logging
 import time
 
-from dclab_hyperlut.solver import Scene, run
-from dclab_hyperlut.solver.campaign import moduli_reached
+from dclab_hyperlut.solver import Scene
+
+from dclab_hyperlut.solver.core import continuation as run
+from dclab_hyperlut.solver.campaign.runner import moduli_reached
 
 
 class Ledger(logging.Handler):
@@ -69,7 +71,7 @@ def main() -> None:
                         format="%(relativeCreated)9.0f %(name)s %(message)s")
     logging.getLogger("dclab_hyperlut.solver").setLevel(logging.DEBUG)
     ledger = Ledger()
-    logging.getLogger("dclab_hyperlut.solver.run").addHandler(ledger)
+    logging.getLogger("dclab_hyperlut.solver.core.continuation").addHandler(ledger)
     plan = moduli_reached(args.like, Scene(resolution=args.resolution))
     radius = min(plan, key=lambda k: abs(k - args.radius))
     scene = Scene(radius=radius, resolution=args.resolution)

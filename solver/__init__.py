@@ -3,16 +3,16 @@
 Installed as ``dclab_hyperlut.solver``; needs the extra ``solver``
 (NGSolve). ``simulate(Scene(...))`` runs one scene.
 """
-from .scene import Fluid, Scene  # noqa: F401
+from .core.scene import Fluid, Scene  # noqa: F401
 
 
 def simulate(*args, **kwargs):
     """See :func:`dclab_hyperlut.solver.run.simulate`"""
-    from .run import simulate as _simulate
+    from .core.continuation import simulate as _simulate
     return _simulate(*args, **kwargs)
 
 
 def continuation(*args, **kwargs):
     """See :func:`dclab_hyperlut.solver.run.continuation`"""
-    from .run import continuation as _continuation
+    from .core.continuation import continuation as _continuation
     return _continuation(*args, **kwargs)

@@ -25,16 +25,16 @@ import pytest
 
 from dclab_hyperlut import cli
 from dclab_hyperlut.solver import Fluid, Scene
-from dclab_hyperlut.solver import campaign as campaign_mod
-from dclab_hyperlut.solver.build_table import (build_table,
+from dclab_hyperlut.solver.campaign import runner as campaign_mod
+from dclab_hyperlut.solver.tables.build import (build_table,
                                                default_identifier,
                                                reference_viscosity)
-from dclab_hyperlut.solver.campaign import run_campaign, shard_dir
-from dclab_hyperlut.solver.cleaning import clean_runs, ransac_polyfit
-from dclab_hyperlut.solver.run import SOFTEST_REASON, RunResult
-from dclab_hyperlut.solver.sampling import (R_MAX, R_MIN, sample_emoduli,
+from dclab_hyperlut.solver.campaign.runner import run_campaign, shard_dir
+from dclab_hyperlut.solver.tables.cleaning import clean_runs, ransac_polyfit
+from dclab_hyperlut.solver.core.continuation import SOFTEST_REASON, RunResult
+from dclab_hyperlut.solver.campaign.sampling import (R_MAX, R_MIN, sample_emoduli,
                                             sample_radii, sampling_plan)
-from dclab_hyperlut.solver.store import (append_runs, family_key, read_runs,
+from dclab_hyperlut.solver.campaign.store import (append_runs, family_key, read_runs,
                                          run_key, run_record, stored_keys)
 from dclab_hyperlut.table import LookupTable
 
@@ -228,9 +228,9 @@ def test_run_keys():
 
 APPENDER = """\
 import itertools, sys
-from dclab_hyperlut.solver.store import append_runs, run_record
-from dclab_hyperlut.solver.run import SOFTEST_REASON, RunResult
-from dclab_hyperlut.solver.scene import Scene
+from dclab_hyperlut.solver.campaign.store import append_runs, run_record
+from dclab_hyperlut.solver.core.continuation import SOFTEST_REASON, RunResult
+from dclab_hyperlut.solver.core.scene import Scene
 scene = Scene(radius=5.0)
 print("ready", flush=True)
 for i in itertools.count(int(sys.argv[2])):
@@ -329,7 +329,7 @@ from concurrent.futures import ThreadPoolExecutor
 import contextlib
 sys.path.insert(0, {tests!r})
 from test_campaign import EMODULI, RADII, SCENE, FakeRunner
-from dclab_hyperlut.solver.campaign import run_campaign
+from dclab_hyperlut.solver.campaign.runner import run_campaign
 with ThreadPoolExecutor(2) as pool:
     run_campaign({store!r}, SCENE, RADII, EMODULI, executor=pool,
                  runner=FakeRunner(delay=0.15), progress=False, poll=0.3)
@@ -367,7 +367,7 @@ LOCAL_CAMPAIGN = """\
 import sys
 sys.path.insert(0, {tests!r})
 from test_campaign import EMODULI, RADII, SCENE, FakeRunner
-from dclab_hyperlut.solver.campaign import run_campaign
+from dclab_hyperlut.solver.campaign.runner import run_campaign
 if __name__ == "__main__":  # spawned workers import this script
     run_campaign({store!r}, SCENE, RADII[:1], EMODULI, jobs=1,
                  runner=FakeRunner(delay=5, pid_file={pid!r}),

@@ -1,4 +1,4 @@
-"""Densified tables (:mod:`dclab_hyperlut.solver.densify`)"""
+"""Densified tables (:mod:`dclab_hyperlut.solver.tables.densify`)"""
 import importlib.util
 import pathlib
 import sys
@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dclab_hyperlut.solver.densify import densify
+from dclab_hyperlut.solver.tables.densify import densify
 
 BENCHMARKS = pathlib.Path(__file__).resolve().parents[1] / "benchmarks"
 

@@ -11,7 +11,7 @@ from scipy.interpolate import LinearNDInterpolator
 from scipy.optimize import brentq
 from scipy.spatial import ConvexHull
 
-from dclab_hyperlut.solver.hull_complement import complement_edges
+from dclab_hyperlut.solver.tables.hull_complement import complement_edges
 
 K, C = 0.3, 2e-4
 

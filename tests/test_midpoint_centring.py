@@ -5,8 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from dclab_hyperlut.solver.fluid_remesh3d import TET_EDGES
-from dclab_hyperlut.solver.midpoint_centring import (_p2_edge,
+from dclab_hyperlut.solver.core.topology import TET_EDGES
+from dclab_hyperlut.solver.square.remesh.midpoint_centring import (_p2_edge,
                                                      centre_midpoints,
                                                      edge_offsets)
 

@@ -6,7 +6,7 @@ import pytest
 
 ng = pytest.importorskip("ngsolve")
 
-from dclab_hyperlut.solver.solid_law import SOLID_LAWS, elastic_stress  # noqa: E402
+from dclab_hyperlut.solver.core.solid_law import SOLID_LAWS, elastic_stress  # noqa: E402
 
 MU = 1.7
 

@@ -13,9 +13,10 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut import cli  # noqa: E402
+from dclab_hyperlut.solver.core import newton  # noqa: E402
 from dclab_hyperlut.solver import Fluid, Scene, simulate  # noqa: E402
-from dclab_hyperlut.solver import run as solver_run  # noqa: E402
-from dclab_hyperlut.solver.axisym import AxisymmetricFSI  # noqa: E402
+from dclab_hyperlut.solver.core import continuation as solver_run  # noqa: E402
+from dclab_hyperlut.solver.cylinder.model import AxisymmetricFSI  # noqa: E402
 
 NEWTONIAN = Fluid("newtonian", viscosity=6.0)
 
@@ -113,21 +114,21 @@ def test_pseudo_transient_newton_keeps_the_steady_state():
 
 
 def test_chord_steps_keep_the_steady_state():
-    """Steps with an earlier Jacobian (steady.chord_steps) reach
+    """Steps with an earlier Jacobian (newton.chord_steps) reach
     Newton's state from the same start with fewer Jacobians (r = 6 um,
     from 5 kPa to 3.5 and to 2.5 kPa)"""
-    from dclab_hyperlut.solver import steady
+    from dclab_hyperlut.solver.core import steady_fsi as steady
     model = continued_model(Scene(radius=6.0, resolution="coarse"),
                             [200, 20, 5])
     start = model.gf.vec.FV().NumPy().copy()
     for emod in (3.5, 2.5):
         model.gf.vec.FV().NumPy()[:] = start
         model.set_emodulus(emod)
-        with steady.chord_steps(0.0):
+        with newton.chord_steps(0.0):
             plain = model.newton(maxit=15)
         d_plain = solver_run.measure(model).deform
         model.gf.vec.FV().NumPy()[:] = start
-        with steady.chord_steps(0.25):
+        with newton.chord_steps(0.25):
             chord = model.newton(maxit=15)
         d_chord = solver_run.measure(model).deform
         assert plain.converged and chord.converged
@@ -143,7 +144,7 @@ def test_jacobian_is_the_residuals_derivative():
     terms), the power-law fluid, the solid condensed: the difference
     falls as eps^2, the truncation error (measured at 1e-6: 8e-9 in the
     velocity, where the power law's curvature is, 2e-12 overall)"""
-    from dclab_hyperlut.solver.remesh import remesh
+    from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 20, 5])
     for m in (model, remesh(model)):
@@ -157,7 +158,7 @@ def test_jacobian_is_the_residuals_derivative():
 
 def test_one_remeshing_keeps_the_solution():
     """The same state on a fresh mesh of the current configuration"""
-    from dclab_hyperlut.solver.remesh import remesh
+    from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 50, 20, 10, 5, 3])
     before = solver_run.measure(model)
@@ -178,7 +179,7 @@ def test_fluid_remeshing_carries_the_cell_exactly():
     """A fresh fluid mesh, the cell's elements kept: the same state to
     the fluid's discretisation error (two remeshings: from the curved
     sphere mesh, then from a straight-sided one)"""
-    from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 50, 20, 10, 5, 3, 2])
     before = solver_run.measure(model)
@@ -206,8 +207,8 @@ def test_flow_solve_from_stokes_reaches_the_same_flow_in_fewer_steps(
     """After a remeshing the flow around the fixed shape is solved from
     Stokes flow (SteadyFSI.solve_flow): the same flow as Newton's method
     from the carried-over flow, in fewer power-law Newton steps"""
-    from dclab_hyperlut.solver import steady
-    from dclab_hyperlut.solver.fluid_remesh import remesh_fluid
+    from dclab_hyperlut.solver.core import steady_fsi as steady
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 50, 20, 10, 5, 3])
     captured = []
@@ -237,7 +238,7 @@ def test_edge_shape_function_at_the_midpoint():
     """The constant fluid_remesh relies on: NGSolve's quadratic edge
     function at the edge's midpoint"""
     from netgen.geom2d import unit_square
-    from dclab_hyperlut.solver.fluid_remesh import EDGE_SHAPE_AT_MIDPOINT
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import EDGE_SHAPE_AT_MIDPOINT
     mesh = ng.Mesh(unit_square.GenerateMesh(maxh=0.5))
     space = ng.H1(mesh, order=2)
     for edge in list(mesh.edges)[:5]:
@@ -252,7 +253,7 @@ def test_edge_shape_function_at_the_midpoint():
 
 def test_edge_turns_of_the_sphere():
     """Each edge of the undeformed sphere turns by its length / r"""
-    from dclab_hyperlut.solver.fluid_remesh import CellTopology, edge_turns
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import CellTopology, edge_turns
     model = AxisymmetricFSI(Scene(radius=5.0, resolution="coarse"))
     turns = edge_turns(model)
     topo = CellTopology(model.mesh)
@@ -265,7 +266,7 @@ def test_edge_turns_of_the_sphere():
 def test_reference_map_of_an_undeformed_cell_is_the_identity():
     """Remeshing the stress-free sphere carries X(x) = x (det grad X = 1)
     """
-    from dclab_hyperlut.solver.remesh import remesh
+    from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
     model = continued_model(Scene(radius=5.0, resolution="coarse"), [])
     model.gf.components[2].Set(ng.CF((0, 0)))  # undeformed, at rest
     new = remesh(model)
@@ -286,7 +287,7 @@ def test_reference_map_of_an_undeformed_cell_is_the_identity():
 
 
 def test_extrapolate_outward_is_exact_for_linear_fields():
-    from dclab_hyperlut.solver.remesh import extrapolate_outward
+    from dclab_hyperlut.solver.cylinder.remesh_whole import extrapolate_outward
     yy, xx = np.mgrid[0:20, 0:30].astype(float)
     field = np.stack([2 * xx - yy + 1, 0.5 * yy], axis=-1)
     inside = (xx - 15)**2 + (yy - 10)**2 < 36
@@ -419,7 +420,8 @@ def test_a_failed_remeshing_remeshes_the_state_before(monkeypatch,
     and every remeshing at the first modulus where one is tried fails;
     the result is that of the plain continuation (D to 0.5 %, as for
     remeshing at every step)"""
-    from dclab_hyperlut.solver import fluid_remesh, remesh
+    from dclab_hyperlut.solver.cylinder import remesh_fluid as fluid_remesh
+    from dclab_hyperlut.solver.cylinder import remesh_whole as remesh
     scene = Scene(radius=6.0, emodulus=2.0, resolution="coarse")
     plain = simulate(scene)
     failing = []
@@ -464,15 +466,15 @@ def test_continuation_refuses_a_bad_chord_contraction(contraction):
 def test_chord_contraction_holds_only_while_the_continuation_computes():
     """The setting is the continuation's (recorded in its results), not
     the process's: restored while it waits at a yield and after it"""
-    from dclab_hyperlut.solver import steady
-    before = steady.CHORD_CONTRACTION
+    from dclab_hyperlut.solver.core import steady_fsi as steady
+    before = newton.CHORD_CONTRACTION
     runs = solver_run.continuation(Scene(radius=4.0, resolution="coarse"),
                                    [20.0, 10.0], chord_contraction=0.25)
     first = next(runs)
-    assert steady.CHORD_CONTRACTION == before
+    assert newton.CHORD_CONTRACTION == before
     second = next(runs)
     assert next(runs, None) is None
-    assert steady.CHORD_CONTRACTION == before
+    assert newton.CHORD_CONTRACTION == before
     for res in (first, second):
         assert res.converged
         assert res.solver_options == {"min_step": solver_run.MIN_STEP,
@@ -625,7 +627,7 @@ def test_surface_stresses_of_a_rigid_sphere():
     traction vanishes (the solver imposes it variationally, the stresses
     are evaluated pointwise), the pressure falls along the flow and the
     slower fluid near the wall drags the sphere's equator backwards"""
-    from dclab_hyperlut.solver.surface_stress import surface_stresses
+    from dclab_hyperlut.solver.cylinder.surface_stress import surface_stresses
     model = AxisymmetricFSI(Scene(radius=4.0, emodulus=1e6, fluid=NEWTONIAN,
                                   resolution="coarse"))
     assert model.newton(maxit=10).converged

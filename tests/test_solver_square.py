@@ -9,9 +9,13 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut import cli  # noqa: E402
+from dclab_hyperlut.solver.square import inflow
+from dclab_hyperlut.solver.square import rigid_speed
+from dclab_hyperlut.solver.square import spaces
 from dclab_hyperlut.solver import Fluid, Scene  # noqa: E402
-from dclab_hyperlut.solver import duct, square  # noqa: E402
-from dclab_hyperlut.solver.mesh3d import (MeshSpec3D,  # noqa: E402
+from dclab_hyperlut.solver.square import duct_flow as duct  # noqa: E402
+from dclab_hyperlut.solver.square import model as square  # noqa: E402
+from dclab_hyperlut.solver.square.mesh import (MeshSpec3D,  # noqa: E402
                                           square_mesh)
 
 NEWTONIAN = Fluid("newtonian", viscosity=15.0)
@@ -22,8 +26,8 @@ def test_eighth_equals_quarter():
     axis-aligned mirrors, same preset: rigid sphere, r/(W/2) = 0.4"""
     scene = Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
                   resolution="coarse")
-    eighth = square.rigid_cell_speed(scene, "eighth")
-    quarter = square.rigid_cell_speed(scene, "quarter")
+    eighth = rigid_speed.rigid_cell_speed(scene, "eighth")
+    quarter = rigid_speed.rigid_cell_speed(scene, "quarter")
     # the two meshes differ; their difference is the discretisation's
     # (0.1 %), the medium preset's is the same
     assert eighth.cell_speed == pytest.approx(quarter.cell_speed, rel=3e-3)
@@ -36,7 +40,7 @@ def test_small_sphere_follows_faxen():
                   resolution="medium")
     flow = duct.developed_flow(scene)
     faxen = flow.max_speed - 2.0**2 * flow.pressure_gradient / (6 * 15.0)
-    res = square.rigid_cell_speed(scene)
+    res = rigid_speed.rigid_cell_speed(scene)
     assert res.cell_speed * 1e3 == pytest.approx(faxen, rel=2e-3)
     assert res.max_speed * 1e3 == pytest.approx(flow.max_speed, rel=1e-12)
 
@@ -51,31 +55,31 @@ def test_inflow_flow_rate(domain):
                   channel_width=30)
     spec = MeshSpec3D.from_preset(15.0, 3.0, "coarse")
     mesh = square_mesh(spec, domain, cell=True)  # the cell as fluid
-    V = square.velocity_space(mesh, moving="none")
+    V = spaces.velocity_space(mesh, moving="none")
     X = V * ng.H1(mesh, order=1)
     (u, p), (v, q) = X.TnT()
     a = ng.BilinearForm(X)
     a += (15.0 * ng.InnerProduct(ng.Grad(u), ng.Grad(v)) - p * ng.div(v)
           - q * ng.div(u)) * ng.dx
-    pen = square.mirror_penalty(u, v, mesh, 15.0)
+    pen = spaces.mirror_penalty(u, v, mesh, 15.0)
     if pen is not None:
         a += pen
     a.Assemble()
     gf = ng.GridFunction(X)
     flow = duct.developed_flow(scene)
     mult = 8 if domain == "eighth" else 4
-    scale = square.set_inflow(gf.components[0], flow, mult)
+    scale = inflow.set_inflow(gf.components[0], flow, mult)
     assert scale == pytest.approx(1.0, abs=1e-3)
     res = gf.vec.CreateVector()
     a.Apply(gf.vec, res)
-    gf.vec.data -= a.mat.Inverse(square.pressure_freedofs(X),
+    gf.vec.data -= a.mat.Inverse(spaces.pressure_freedofs(X),
                                  inverse="umfpack") * res
     out = mult * ng.Integrate(gf.components[0][0], mesh,
                               definedon=mesh.Boundaries("outlet"))
     # the quarter conserves mass exactly (the constant is a pressure test
     # function); the eighth's penalised mirror leaks p h / (penalty eta),
     # 6e-6 of the flow rate at the penalty 1e8
-    leak = 1e-10 if domain == "quarter" else 2e3 / square.MIRROR_PENALTY
+    leak = 1e-10 if domain == "quarter" else 2e3 / spaces.MIRROR_PENALTY
     assert out == pytest.approx(flow.flow_rate, rel=leak)
     # the empty channel keeps the developed profile (to the mesh's error)
     pts = mesh(np.zeros(5), np.linspace(0, 14, 5), np.zeros(5))
@@ -89,7 +93,8 @@ def test_inflow_flow_rate(domain):
 def seed_square():
     """The seed cell in the square channel, coarse, solved at 1000 and
     5 kPa (one model, Newtonian start, then the power law)"""
-    from dclab_hyperlut.solver.square import SquareFSI, measure
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.shape import measure
     model = SquareFSI(Scene(geometry="square", emodulus=1000.0,
                             resolution="coarse"))
     assert model.stiff_start().converged
@@ -102,12 +107,12 @@ def seed_square():
 def test_stiff_cell_is_the_rigid_sphere():
     """Newtonian fluid: the FSI model's stiff cell against the two-solve
     rigid sphere (a mesh without the cell), same preset"""
-    from dclab_hyperlut.solver.square import SquareFSI
+    from dclab_hyperlut.solver.square.model import SquareFSI
     scene = Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
                   emodulus=1e4, resolution="coarse")
     model = SquareFSI(scene)
     assert model.newton().converged
-    rigid = square.rigid_cell_speed(scene)
+    rigid = rigid_speed.rigid_cell_speed(scene)
     assert model.speed() * 1e-3 == pytest.approx(rigid.cell_speed,
                                                  rel=1e-4)
 
@@ -117,7 +122,8 @@ def test_stiff_limit_deformation_falls_as_one_over_e_squared():
     1/E for a stiff cell: D E^2 tends to a constant, with no offset in D
     (HE-3D-FEM-22 carries one of about 2e-4: benchmarks/stiff_limit.py,
     docs/square.md)"""
-    from dclab_hyperlut.solver.square import SquareFSI, measure
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.shape import measure
     model = SquareFSI(Scene(geometry="square", radius=6.0, emodulus=1000.0,
                             resolution="coarse"))
     assert model.stiff_start().converged
@@ -156,7 +162,7 @@ def test_residual_floor_keeps_the_state(seed_square):
     gives the state of a strict solve (UMFPACK, 1e-11 of the step's own
     residual) to 1e-4 in D (measured at r = 9 um, coarse, 500 -> 10 kPa:
     3e-5 at most, docs/square.md)"""
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.shape import measure
     model, _, _ = seed_square
     before = model.gf.vec.FV().NumPy().copy()
     assert model.residual_scale > 0
@@ -207,8 +213,10 @@ def test_wall_slip_keeps_the_fluid_mesh_valid(seed_square, monkeypatch):
     cell's dragged surface, the mesh is less distorted than one held at
     the wall, the state (a different discretisation of the same problem)
     close to it"""
-    from dclab_hyperlut.solver.fluid_remesh3d import vertex_positions
-    from dclab_hyperlut.solver.square import SquareFSI, measure
+    from dclab_hyperlut.solver.square.remesh.cell_topology import (
+        vertex_positions)
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     monkeypatch.setattr(square, "WALL_SLIP", not model.slides)
     other = SquareFSI(Scene(geometry="square", emodulus=1000.0,
@@ -242,7 +250,7 @@ def test_jacobian_is_the_residuals_derivative(seed_square):
     residual (each field scaled by the state's own size), on the first
     mesh and on a remeshed one (the reference map's terms): measured
     2e-13 overall and at most 1e-10 per field, at eps = 1e-6"""
-    from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
     model, _, _ = seed_square
     state = model.gf.vec.FV().NumPy().copy()
     for m in (model, remesh_fluid(model, centre=False)):
@@ -256,8 +264,8 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     """Remeshing the fluid alone (the eighth): the cell's elements and
     state are carried over exactly, the re-solved D differs by the
     fluid's new discretisation only"""
-    from dclab_hyperlut.solver.fluid_remesh3d import remesh_fluid
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
+    from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     new = remesh_fluid(model, centre=False)
     moved = measure(new).shape
@@ -303,11 +311,13 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     middle of their curves: a fresh fluid mesh closer to straight, the
     cell's state carried over up to the curves' interpolation error, the
     re-solved D that of the exact transfer"""
-    from dclab_hyperlut.solver.fluid_remesh3d import (CellTopology3D,
-                                                      cell_nodal_values,
-                                                      remesh_fluid)
-    from dclab_hyperlut.solver.midpoint_centring import edge_offsets
-    from dclab_hyperlut.solver.square import measure
+    from dclab_hyperlut.solver.square.remesh.cell_topology import (
+        CellTopology3D)
+    from dclab_hyperlut.solver.square.remesh.cell_topology import (
+        cell_nodal_values)
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
+    from dclab_hyperlut.solver.square.remesh.midpoint_centring import edge_offsets
+    from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     exact = remesh_fluid(model, centre=False)
     new = remesh_fluid(model, centre=True)
@@ -342,7 +352,7 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
 def test_square_continuation_remeshes(monkeypatch, seed_square):
     """The continuation remeshes the square channel's fluid (forced at
     the first step here) and ends at the same state as without"""
-    from dclab_hyperlut.solver import run as solver_run
+    from dclab_hyperlut.solver.core import continuation as solver_run
     from dclab_hyperlut.solver import simulate
     monkeypatch.setattr(solver_run, "REMESH_JACOBIAN", 0.999)
     monkeypatch.setattr(solver_run, "MAX_REMESH", 1)
@@ -378,7 +388,8 @@ def test_square_surface_stresses():
     """Force balance of the fluid's traction on the force-free stiff
     cell (medium: 0.8 % of the pressure force's scale; coarse 6 %), and
     the current surface area"""
-    from dclab_hyperlut.solver.square import SquareFSI, surface_stresses
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.surface_stress import surface_stresses
     model = SquareFSI(Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
                             emodulus=1e4, resolution="medium"))
     assert model.newton().converged
@@ -395,7 +406,7 @@ def test_wall_sizes_follow_the_gap(domain):
     """The wall's element size is the gap's at the narrowest point and
     grows with the local distance to the cell, up to the cell's size;
     on the quarter both walls get it (r = 9 um in W = 20 um, medium)"""
-    from dclab_hyperlut.solver.mesh3d import wall_sizes
+    from dclab_hyperlut.solver.square.mesh import wall_sizes
     spec = MeshSpec3D.from_preset(10.0, 9.0, "medium")
     assert spec.h_wall < spec.h_cell
     pts = wall_sizes(spec, domain)

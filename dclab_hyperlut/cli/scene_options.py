@@ -15,8 +15,8 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
     cell
         Also ``--radius`` and ``--emodulus`` (one cell)
     """
-    from ..solver.scene import Fluid, Scene
-    from ..solver.solid_law import SOLID_LAWS
+    from ..solver.core.scene import Fluid, Scene
+    from ..solver.core.solid_law import SOLID_LAWS
     default = Scene()
     ap.add_argument("--geometry", choices=["cylinder", "square"],
                     default=default.geometry)
@@ -54,7 +54,7 @@ def scene_from_args(args: argparse.Namespace):
 
     Raises ValueError for an invalid scene.
     """
-    from ..solver.scene import Fluid, Scene
+    from ..solver.core.scene import Fluid, Scene
     fluid = (Fluid("newtonian", viscosity=args.viscosity)
              if args.viscosity is not None else
              Fluid("power-law", m=args.power_law[0], n=args.power_law[1]))

@@ -33,7 +33,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solver.build_table import build_table
+    from ..solver.tables.build import build_table
     options = {"identifier": args.identifier, "output": args.output}
     if args.threshold is not None:
         options["threshold"] = args.threshold

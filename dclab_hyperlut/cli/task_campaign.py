@@ -30,7 +30,7 @@ resume it) or a bad scene, 2 bad command line.
 
 
 def add_parser(subparsers) -> None:
-    from ..solver import sampling
+    from ..solver.campaign import sampling
     ap = subparsers.add_parser(
         "campaign", help="simulate the runs of a table (solver extra)",
         description="Simulate a cell at every radius and Young's modulus "
@@ -72,7 +72,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solver import campaign, sampling
+    from ..solver.campaign import runner as campaign
+    from ..solver.campaign import sampling
     try:
         scene = scene_from_args(args)
         if args.like:

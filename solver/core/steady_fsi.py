@@ -10,110 +10,23 @@ element is condensed), the fluid's viscosity law and the mesh quality.
 """
 from __future__ import annotations
 
-import contextlib
-from dataclasses import dataclass
 import logging
 import math
-from typing import Iterator
 
 import numpy as np
 
+from .linear_algebra import bit_mask, sparse_inverse
+from .newton import NewtonReport, newton
 from .scene import Scene
 
 logger = logging.getLogger(__name__)
 
-_UNAVAILABLE: set[str] = set()
-
-
-def sparse_inverse(mat, free, preferred: tuple[str, ...] = ("umfpack",)):
-    """NGSolve's sparse direct inverse, the first available of `preferred`
-
-    A solver NGSolve reports as not available (MKL Pardiso without the
-    PyPI package ``mkl``) is skipped, and remembered.
-    """
-    for name in preferred:
-        if name in _UNAVAILABLE:
-            continue
-        try:
-            return mat.Inverse(free, inverse=name)
-        except Exception as exc:
-            if "not available" not in str(exc):
-                raise
-            logger.info("%s is not available (%s)", name, exc)
-            _UNAVAILABLE.add(name)
-    raise RuntimeError(f"None of the sparse solvers {preferred} works")
-
-
-#: Newton's method keeps its last Jacobian for a step (a chord step: a
-#: back substitution and a residual, about a tenth of a Newton step at
-#: the medium preset, whose Jacobian's assembly takes 0.8-1.2 s of a
-#: 1.1-1.5 s step) when that step reduces the residual by at least this
-#: factor; otherwise the step is undone and a new Jacobian assembled.
-#: 0 (the default): Newton's method throughout. 0.25 halves a
-#: continuation's time (benchmarks/newton_chord.py: 0.47 coarse, 0.55
-#: medium, D the same to 5e-11), but in a medium campaign 2 of the 4
-#: radii finished stalled 16-25 % stiffer in E than without
-#: (docs/solver.md, "Chord steps"): off until the soft edge's reach with
-#: it is measured on a whole campaign
-CHORD_CONTRACTION = 0.0
 
 #: Newton steps of the flow-only solve around a fixed shape
 #: (:meth:`SteadyFSI.solve_flow`), and of its Stokes start (linear: one
 #: step, the others only if round-off leaves it short of the tolerance)
 FLOW_MAXIT = 30
 STOKES_MAXIT = 3
-
-
-def checked_chord_contraction(value: float | None) -> float:
-    """The chord steps' contraction factor (None: :data:`CHORD_CONTRACTION`)
-
-    Raises
-    ------
-    ValueError
-        Unless 0 <= `value` < 1 (0: no chord steps)
-    """
-    value = CHORD_CONTRACTION if value is None else float(value)
-    if not 0 <= value < 1:
-        raise ValueError("chord_contraction must lie in [0, 1) (0: Newton's "
-                         f"method throughout), got {value}")
-    return value
-
-
-@contextlib.contextmanager
-def chord_steps(contraction: float | None) -> Iterator[float]:
-    """Set :data:`CHORD_CONTRACTION` in the block (None: leave it)
-
-    Yields
-    ------
-    contraction
-        The factor in force in the block
-    """
-    global CHORD_CONTRACTION
-    before = CHORD_CONTRACTION
-    CHORD_CONTRACTION = checked_chord_contraction(contraction)
-    try:
-        yield CHORD_CONTRACTION
-    finally:
-        CHORD_CONTRACTION = before
-
-
-def bit_mask(bits) -> np.ndarray:
-    """An NGSolve BitArray as a boolean array"""
-    return np.array([bits[i] for i in range(len(bits))], dtype=bool)
-
-
-class SolverError(RuntimeError):
-    """The steady state was not found (see the message for why)"""
-
-
-@dataclass
-class NewtonReport:
-    converged: bool
-    iterations: int
-    residual: float
-    reason: str = ""
-    #: steps with an earlier Jacobian (see :data:`CHORD_CONTRACTION`)
-    chord_steps: int = 0
 
 
 def flow_units(scene: Scene) -> dict:
@@ -189,142 +102,11 @@ class SteadyFSI:
                rtol: float = 1e-11, freedofs=None,
                shift=None, patience: int | None = None,
                pseudo_time: float = 0.0) -> NewtonReport:
-        """Newton's method; converged when the update is below `tol`
-        relative to the solution, or the residual (free degrees of
-        freedom) dropped below `rtol` times its initial value or below
-        :attr:`residual_floor` times :attr:`residual_scale`; it gives up
-        after :attr:`stagnation_limit` steps in a row damped to 1/64
-
-        Parameters
-        ----------
-        shift
-            A vector subtracted from the residual (homotopy)
-        patience
-            Give up when the residual is still above 1e-3 of its initial
-            value after that many steps (a step from within the basin of
-            the solution converges quadratically)
-        pseudo_time
-            Initial shift tau of pseudo-transient continuation (Kelley
-            and Keyes 1998): the Jacobian gets ``tau mu / r^2`` times the
-            cell's mass matrix (:meth:`pseudo_time_term`), and tau falls
-            with the residual (switched evolution relaxation: tau times
-            the ratio of the new residual to the old), so that the
-            iteration turns into Newton's method near the solution; 0:
-            Newton's method throughout
-        """
-        ng = self.ng
-        vec = self.gf.vec
-        res = vec.CreateVector()
-        du = vec.CreateVector()
-        free = self.free_dofs() if freedofs is None else freedofs
-        proj = ng.Projector(free, True)
-        r0 = None
-
-        def residual() -> float:
-            self.a.Apply(vec, res)
-            if shift is not None:
-                res.data -= shift
-            res.data = proj * res  # Dirichlet rows are not equations
-            return ng.Norm(res)
-
-        floor = self.residual_floor * (self.residual_scale or 0.0)
-        tau, r_prev = float(pseudo_time), None
-        chord = None  # solve with the last factorised Jacobian
-        saved, saved_res = vec.CreateVector(), vec.CreateVector()
-        chords = 0
-        exhausted = 0  # steps in a row whose line search found no descent
-        rnorm = None
-        it = 0  # Jacobians assembled (Newton steps)
-        while True:
-            if rnorm is None:
-                rnorm = residual()
-            if tau and r_prev is not None:
-                tau *= rnorm / r_prev
-            r_prev = rnorm
-            if r0 is None:
-                r0 = max(rnorm, 1e-300)
-                if self.residual_scale is None:
-                    self.residual_scale = r0
-            elif rnorm < rtol * r0 or rnorm < floor:
-                return NewtonReport(True, it, rnorm / r0, chord_steps=chords)
-            elif (patience is not None and it >= patience
-                  and rnorm > 1e-3 * r0):
-                return NewtonReport(False, it, rnorm / r0,
-                                    f"Newton too slow (residual "
-                                    f"{rnorm / r0:.1e} after {it} steps)",
-                                    chord_steps=chords)
-            if chord is not None and not tau and CHORD_CONTRACTION > 0:
-                # a step with the last Jacobian, kept if it contracts the
-                # residual fast (it costs a back substitution and a
-                # residual, a tenth of a Newton step)
-                saved.data = vec
-                saved_res.data = res
-                chord(res, du)
-                vec.data -= du
-                trial = residual()
-                if (math.isfinite(trial) and trial < CHORD_CONTRACTION * rnorm
-                        and self.min_jacobian() > 0):
-                    chords += 1
-                    rnorm = trial
-                    step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
-                    if step < tol:
-                        return NewtonReport(True, it, rnorm / r0,
-                                            chord_steps=chords)
-                    continue
-                vec.data = saved  # exactly the state before
-                res.data = saved_res
-                chord = None
-            if it >= maxit:
-                break
-            it += 1
-            self._pseudo_time.Set(tau)
-            try:
-                self.a.AssembleLinearization(vec)
-            finally:
-                self._pseudo_time.Set(0.0)
-            chord = self._factorised(free)
-            chord(res, du)
-            vec.data -= du
-            # backtracking: halve the step while the residual explodes or
-            # the fluid mesh inverts (the barrier is infinite only at the
-            # points where it is integrated)
-            lam = 1.0
-            while lam > 1 / 64:
-                trial = residual()
-                if (math.isfinite(trial) and trial < 10 * rnorm
-                        and self.min_jacobian() > 0):
-                    break
-                lam /= 2
-                vec.data += lam * du
-            du.data *= lam
-            step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
-            if logger.isEnabledFor(logging.DEBUG):
-                logger.debug("  Newton %d: residual %.3e (of %.3e), step "
-                             "%.3e, damping %g, pseudo time %.2e, min J "
-                             "%.3f, chord steps %d", it, rnorm / r0, r0,
-                             step, lam, tau, self.min_jacobian(), chords)
-            if not math.isfinite(step):
-                return NewtonReport(False, it, float("nan"), "NaN in Newton",
-                                    chord_steps=chords)
-            exhausted = exhausted + 1 if lam <= 1 / 64 else 0
-            if self.stagnation_limit and exhausted >= self.stagnation_limit:
-                return NewtonReport(False, it, rnorm / r0,
-                                    f"Newton stagnates (the line search "
-                                    f"exhausted in {exhausted} steps in a "
-                                    f"row)", chord_steps=chords)
-            if it > 3 and rnorm > 1e3 * r0:
-                return NewtonReport(False, it, rnorm / r0, "Newton diverges",
-                                    chord_steps=chords)
-            if step < tol:
-                return NewtonReport(True, it, residual() / r0,
-                                    chord_steps=chords)
-            rnorm = None  # the residual at the accepted point, anew
-        last = residual() / r0
-        if last < rtol:
-            return NewtonReport(True, maxit, last, chord_steps=chords)
-        return NewtonReport(False, maxit, last,
-                            f"no convergence in {maxit} Newton steps",
-                            chord_steps=chords)
+        """Newton's method from the current state (see
+        :func:`.newton.newton`)"""
+        return newton(self, tol=tol, maxit=maxit, rtol=rtol,
+                      freedofs=freedofs, shift=shift, patience=patience,
+                      pseudo_time=pseudo_time)
 
     def _factorised(self, free):
         """The solve ``du = J^-1 res`` on the free dofs with the Jacobian

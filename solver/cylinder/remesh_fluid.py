@@ -40,6 +40,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.topology import (cell_elements, chain_ends, edge_links,
+                             walk_chain)
+
 #: Value of NGSolve's quadratic H1 edge shape function at the edge's
 #: midpoint (hierarchical basis; measured, see tests)
 EDGE_SHAPE_AT_MIDPOINT = -0.125
@@ -53,18 +56,6 @@ _LOCAL_EDGES = ((0, 1), (0, 2), (1, 2))
 #: Largest interface segment of the fluid geometry as a multiple of its
 #: length
 SEGMENT_MAXH_FACTOR = 1.5
-
-
-def cell_elements(mesh) -> tuple[np.ndarray, np.ndarray]:
-    """Numbers of the cell's volume elements and their vertex numbers
-    (one row per element), in the mesh's order"""
-    import ngsolve as ng
-    els, verts = [], []
-    for el in mesh.Elements(ng.VOL):
-        if el.mat == "cell":
-            els.append(el.nr)
-            verts.append([v.nr for v in el.vertices])
-    return np.array(els, dtype=int), np.array(verts, dtype=int)
 
 
 class CellTopology:
@@ -88,26 +79,21 @@ class CellTopology:
         self.element_nrs, self.triangles = cell_elements(mesh)
         self.vertices = np.unique(self.triangles)
         cell_set = set(self.vertices.tolist())
-        links: dict[int, list[int]] = {}
+        interface = []
         self.axis = []
         for el in mesh.Elements(ng.BND):
             a, b = (v.nr for v in el.vertices)
             if el.mat == "interface":
-                links.setdefault(a, []).append(b)
-                links.setdefault(b, []).append(a)
+                interface.append((a, b))
             elif el.mat == "axis" and a in cell_set and b in cell_set:
                 self.axis.append((a, b))
-        ends = [v for v, nb in links.items() if len(nb) == 1]
+        links = edge_links(interface)
+        ends = chain_ends(links)
         if len(ends) != 2:
             raise ValueError("the cell's interface is not one open chain")
         z = {v: mesh.vertices[v].point[0] for v in ends}
-        start = min(ends, key=z.get)
-        chain, prev = [start], None
-        while len(chain) < len(links):
-            nxt = [v for v in links[chain[-1]] if v != prev]
-            prev = chain[-1]
-            chain.append(nxt[0])
-        self.chain = np.array(chain, dtype=int)
+        self.chain = np.array(walk_chain(links, min(ends, key=z.get)),
+                              dtype=int)
 
 
 def cell_nodal_values(model, topo: CellTopology) -> dict[str, np.ndarray]:
@@ -427,8 +413,8 @@ def remesh_fluid(model):
         re-solved around the fixed shape (not yet the coupled problem)
     """
     import ngsolve as ng
-    from .axisym import AxisymmetricFSI
-    from .remesh import transfer_flow
+    from .model import AxisymmetricFSI
+    from .remesh_whole import transfer_flow
     topo = CellTopology(model.mesh)
     nodal = cell_nodal_values(model, topo)
     index = {int(v): i for i, v in enumerate(topo.vertices)}
@@ -500,7 +486,7 @@ def edge_turns(model) -> np.ndarray:
     turns
         One value per interface edge, from the rear to the front
     """
-    from .remesh import deformed_contour, interface_reference_points
+    from .remesh_whole import deformed_contour, interface_reference_points
     topo = CellTopology(model.mesh)
     ref = np.array([model.mesh.vertices[int(v)].point for v in topo.chain])
     tf = np.linspace(0, 1, 4001)

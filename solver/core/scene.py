@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
-from ..table import Fluid as TableFluid, Geometry
+from ...table import Fluid as TableFluid, Geometry
 from .solid_law import SOLID_LAWS, SolidLaw
 
 #: Equivalent-cylinder factor: radius = 1.094 W/2 (same hydraulic
@@ -89,7 +89,7 @@ class Scene:
     density
         Fluid density [kg/m^3] (used with `inertia`)
     resolution
-        Mesh preset, see :data:`dclab_hyperlut.solver.mesh.PRESETS`
+        Mesh preset, see :data:`dclab_hyperlut.solver.cylinder.mesh.PRESETS`
     """
     geometry: Geometry = "cylinder"
     channel_width: float = 20.0

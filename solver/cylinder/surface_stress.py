@@ -70,7 +70,7 @@ def surface_stresses(model, points: int = STRESS_POINTS) -> SurfaceStresses:
     Parameters
     ----------
     model
-        A solved :class:`~dclab_hyperlut.solver.axisym.AxisymmetricFSI`
+        A solved :class:`~dclab_hyperlut.solver.cylinder.model.AxisymmetricFSI`
     points
         Number of points along the meridian (rear to front)
 
@@ -80,7 +80,7 @@ def surface_stresses(model, points: int = STRESS_POINTS) -> SurfaceStresses:
         Surface pressure and shear stress at the points
     """
     import ngsolve as ng
-    from .remesh import (deformed_contour, evaluate, first_accepted,
+    from .remesh_whole import (deformed_contour, evaluate, first_accepted,
                          interface_reference_points)
     t = np.linspace(0, 1, points)
     ref = interface_reference_points(model, t)

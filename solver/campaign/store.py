@@ -1,7 +1,7 @@
 """The run store of a campaign: one HDF5 file, one row per finished run
 
 Every finished run (converged or not, see
-:class:`dclab_hyperlut.solver.run.RunResult`) is appended at once by
+:class:`dclab_hyperlut.solver.core.continuation.RunResult`) is appended at once by
 :func:`append_runs`: open, append, flush, close. Layout::
 
     /                      attrs: format, format_version, created,
@@ -52,8 +52,8 @@ import h5py
 import numpy as np
 import pandas as pd
 
-from .._version import __version__
-from .scene import Fluid, Scene
+from ..._version import __version__
+from ..core.scene import Fluid, Scene
 
 #: Identifier of the format (root attribute "format")
 STORE_FORMAT = "dclab-hyperlut run store"
@@ -134,7 +134,7 @@ def run_record(result, contour: bool = False) -> dict:
     Parameters
     ----------
     result
-        :class:`dclab_hyperlut.solver.run.RunResult` or a dict from its
+        :class:`dclab_hyperlut.solver.core.continuation.RunResult` or a dict from its
         ``as_dict(contour=...)``
     contour
         Keep the contour (when the result has one)

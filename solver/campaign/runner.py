@@ -4,7 +4,7 @@
 (radius, Young's modulus) pair of the sampling (see :mod:`.sampling`)
 and appends each finished run to the run store (:mod:`.store`).
 
-One task per radius: :func:`dclab_hyperlut.solver.run.continuation`
+One task per radius: :func:`dclab_hyperlut.solver.core.continuation.continuation`
 goes from the rigid cell down through the radius's moduli, stiff to
 soft, and yields one result per modulus. How a result reaches the store
 while its radius is still running:
@@ -82,14 +82,14 @@ import uuid
 
 import numpy as np
 
-from .run import SOFTEST_REASON, checked_min_step
-from .scene import Scene
-from .steady import checked_chord_contraction
+from ..core.continuation import SOFTEST_REASON, checked_min_step
+from ..core.scene import Scene
+from ..core.newton import checked_chord_contraction
 from .store import (append_runs, family_key, read_runs, run_key, run_record,
                     scene_from_dict)
 
 #: A runner: (scene, moduli [kPa]) -> one RunResult per modulus, from
-#: stiff to soft (:func:`dclab_hyperlut.solver.run.continuation`)
+#: stiff to soft (:func:`dclab_hyperlut.solver.core.continuation.continuation`)
 Runner = Callable[[Scene, Sequence[float]], Iterable]
 
 #: Environment of the local worker processes: one thread each
@@ -116,10 +116,10 @@ class RadiusTask:
         Keep the contours
     min_step
         The continuation's smallest step (None: the runner's default;
-        :func:`dclab_hyperlut.solver.run.continuation`)
+        :func:`dclab_hyperlut.solver.core.continuation.continuation`)
     chord_contraction
         Newton's chord steps (None: the runner's default; see
-        :func:`dclab_hyperlut.solver.run.continuation`)
+        :func:`dclab_hyperlut.solver.core.continuation.continuation`)
     """
     scene: Scene
     emoduli: tuple[float, ...]
@@ -214,7 +214,7 @@ def solve_radius(task: RadiusTask) -> TaskOutcome:
     os.environ.update(SINGLE_THREADED)
     runner = task.runner
     if runner is None:
-        from .run import continuation as runner
+        from ..core.continuation import continuation as runner
     shard = pathlib.Path(task.shard)
     write = shard.parent.is_dir()  # the parent's folder, if shared
     records: list[dict] = []
@@ -455,7 +455,7 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
     contour
         Store the contours (about 64 kB per run)
     runner
-        Replaces :func:`dclab_hyperlut.solver.run.continuation`, with
+        Replaces :func:`dclab_hyperlut.solver.core.continuation.continuation`, with
         its signature (tests, other solvers); must be picklable for
         process executors
     poll
@@ -463,10 +463,10 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
     min_step
         The continuation's smallest step (None: its default): a stall
         is searched for only down to this relative step of E
-        (:func:`dclab_hyperlut.solver.run.continuation`)
+        (:func:`dclab_hyperlut.solver.core.continuation.continuation`)
     chord_contraction
         Newton's chord steps in the continuations (None: their default,
-        :data:`dclab_hyperlut.solver.steady.CHORD_CONTRACTION`; 0: none)
+        :data:`dclab_hyperlut.solver.core.steady_fsi.CHORD_CONTRACTION`; 0: none)
 
     Returns
     -------

@@ -28,7 +28,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from .scene import Scene
+from ..core.scene import Scene
 
 #: Terms of the Newtonian series (odd indices 1, 3, ..., 2 TERMS - 1);
 #: the flow rate's series converges like i^-5, the velocity's like i^-3
@@ -197,7 +197,7 @@ def developed_flow(scene: Scene, rtol: float = 1e-10,
     RuntimeError
         Newton's method or the secant iteration did not converge
     """
-    from .axisym import flow_units
+    from ..core.steady_fsi import flow_units
     un = flow_units(scene)
     width = scene.channel_width
     q = un["q"]

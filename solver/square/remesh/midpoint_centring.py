@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fluid_remesh3d import TET_EDGES
+from ...core.topology import TET_EDGES
 
 #: Bisection steps of the parameter of an edge's middle (2^-60)
 _BISECTIONS = 60

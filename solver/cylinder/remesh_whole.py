@@ -284,7 +284,7 @@ def remesh(model):
         reset (Newton restarts from the current shape)
     """
     import ngsolve as ng
-    from .axisym import AxisymmetricFSI
+    from .model import AxisymmetricFSI
     t = np.linspace(0, 1, CONTOUR_SAMPLES)
     contour = deformed_contour(model, t)
     interface = CubicSpline(t, contour, axis=0)
@@ -354,7 +354,7 @@ def settle(model, first: float = SETTLE_FIRST_STEP) -> None:
         reached in :data:`SETTLE_MAX_STEPS` steps (the caller keeps the
         old mesh)
     """
-    from .axisym import SolverError
+    from ..core.newton import SolverError
     vec = model.gf.vec
     r0 = vec.CreateVector()
     model.a.Apply(vec, r0)

@@ -36,14 +36,14 @@ import re
 import numpy as np
 import pandas as pd
 
-from .._version import __version__
-from ..table import Fluid as TableFluid, LookupTable
-from ..viscosity import PowerLaw
+from ..._version import __version__
+from ...table import Fluid as TableFluid, LookupTable
+from ...viscosity import PowerLaw
 from .cleaning import CleaningReport, clean_runs
 from .densify import FACTOR as DENSIFY_FACTOR, densify as densify_records
 from .hull_complement import complement_edges
-from .scene import Fluid, Scene
-from .store import family_key, read_runs, scene_from_dict
+from ..core.scene import Fluid, Scene
+from ..campaign.store import family_key, read_runs, scene_from_dict
 
 #: Columns of the table's records
 RECORD_COLUMNS = ("area_um", "deform", "emodulus", "volume", "inert_ratio",
@@ -285,11 +285,11 @@ def build_table(store_path: str | os.PathLike,
                     "interpolated "
                     f"between the {counts['valid']} valid runs, {densify} "
                     "times finer than the sampling in log r and log E "
-                    "(PCHIP, dclab_hyperlut.solver.densify)"
+                    "(PCHIP, dclab_hyperlut.solver.tables.densify)"
                     if densify > 1 else "none: the runs alone"),
         "hull_complement": (f"{len(hull)} records on the convex hull "
                             "beyond the smallest and largest radius "
-                            "(dclab_hyperlut.solver.hull_complement)"),
+                            "(dclab_hyperlut.solver.tables.hull_complement)"),
         "scene": base,
         "date": datetime.datetime.now(datetime.timezone.utc)
                 .strftime("%Y-%m-%d %H:%M:%S UTC"),
@@ -303,7 +303,7 @@ def build_table(store_path: str | os.PathLike,
         material=TABLE_MATERIAL[scene.material], provenance=provenance,
         source="file")
     if output is None:
-        from ..catalog import lut_data_dir
+        from ...catalog import lut_data_dir
         output = lut_data_dir() / f"{identifier}.h5"
     output = pathlib.Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .observables import CONTOUR_POINTS, shape_observables
 from .scene import Scene
-from .surface_stress import surface_stresses
+from ..cylinder.surface_stress import surface_stresses
 
 logger = logging.getLogger(__name__)
 
@@ -154,7 +154,7 @@ class RunResult:
 
 def _versions() -> dict:
     import ngsolve
-    from .._version import __version__
+    from ..._version import __version__
     return {"dclab-hyperlut": __version__, "ngsolve": ngsolve.__version__}
 
 
@@ -164,9 +164,9 @@ def model_for(scene: Scene):
     :class:`.square.SquareFSI` (eighth domain) for "square"
     """
     if scene.geometry == "cylinder":
-        from .axisym import AxisymmetricFSI
+        from ..cylinder.model import AxisymmetricFSI
         return AxisymmetricFSI(scene)
-    from .square import SquareFSI
+    from ..square.model import SquareFSI
     return SquareFSI(scene)
 
 
@@ -249,7 +249,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1,
         converged with the reason. ``seconds`` is the time since the
         previous result.
     """
-    from .steady import checked_chord_contraction, chord_steps
+    from .newton import checked_chord_contraction, chord_steps
     contraction = checked_chord_contraction(chord_contraction)
     steps = _continuation(scene, emoduli, num_threads, min_step,
                           contraction)
@@ -268,17 +268,17 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
                   ) -> Iterator[RunResult]:
     """:func:`continuation`, with the chord steps set by the caller"""
     import ngsolve as ng
-    from .axisym import NewtonReport
-    from .fluid_remesh import edge_turns, remesh_fluid
-    from .remesh import remesh
+    from .newton import NewtonReport
+    from ..cylinder.remesh_fluid import edge_turns, remesh_fluid
+    from ..cylinder.remesh_whole import remesh
     targets = sorted({float(e) for e in emoduli}, reverse=True)
     if not targets or min(targets) <= 0:
         raise ValueError(f"Young's moduli must be positive, got {emoduli}")
     min_step = checked_min_step(min_step)
     options = {"min_step": min_step, "chord_contraction": contraction}
     if scene.geometry == "square":
-        from .fluid_remesh3d import CENTRE_MIDPOINTS
-        from .square import WALL_SLIP
+        from ..square.remesh.remesh_fluid import CENTRE_MIDPOINTS
+        from ..square.model import WALL_SLIP
         options["wall_slip"] = WALL_SLIP
         options["centre_midpoints"] = CENTRE_MIDPOINTS
     ng.SetNumThreads(num_threads)
@@ -333,7 +333,7 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
         """A fresh mesh of the current state, or None when that fails"""
         if scene.geometry == "square":
             # the fluid alone, eighth domain only (the quarter raises)
-            from .fluid_remesh3d import remesh_fluid as remesh_fluid_3d
+            from ..square.remesh.remesh_fluid import remesh_fluid as remesh_fluid_3d
             ways, turn = [remesh_fluid_3d], float("nan")
         else:
             turn = float(np.max(edge_turns(model))) / model.spec.max_turn
@@ -394,7 +394,8 @@ def _continuation(scene: Scene, emoduli, num_threads: int,
             result.peak_surface_pressure = stress.peak_pressure
             result.peak_surface_shear = stress.peak_shear
         else:
-            from .square import surface_stresses as square_stresses
+            from ..square.surface_stress import (
+                surface_stresses as square_stresses)
             result.volume_rotational = model.last_shape.volume_rotational
             if model.reference_map is None:
                 stress = square_stresses(model)
@@ -572,9 +573,9 @@ def measure(model):
     contour and the rotational volume) is kept as ``model.last_shape``.
     """
     import ngsolve as ng
-    from .remesh import deformed_contour
+    from ..cylinder.remesh_whole import deformed_contour
     if model.scene.geometry == "square":
-        from .square import measure as measure_square
+        from ..square.shape import measure as measure_square
         model.last_shape = measure_square(model)
         return model.last_shape.shape
     mesh = model.mesh

@@ -28,10 +28,10 @@ from __future__ import annotations
 import logging
 
 from .mesh import MeshSpec, axisymmetric_mesh
-from .scene import Scene
-from .solid_law import elastic_stress
-from .steady import (NewtonReport, SolverError, SteadyFSI,  # noqa: F401
-                     flow_units)
+from ..core.scene import Scene
+from ..core.solid_law import elastic_stress
+from ..core.newton import NewtonReport, SolverError
+from ..core.steady_fsi import SteadyFSI, flow_units
 
 #: Relative weight of the mesh-extension operator (against the shear
 #: modulus times the channel radius); small enough not to change D

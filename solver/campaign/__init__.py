@@ -1,0 +1,1 @@
+"""Campaigns: sampling, the run store, the runner (processes or Dask); importable without NGSolve"""

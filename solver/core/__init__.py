@@ -1,0 +1,1 @@
+"""The shared core: scene, solid laws, the steady FSI base, Newton, the continuation, observables"""

@@ -1,0 +1,1 @@
+"""Remeshing the square channel's fluid around the deformed cell"""

@@ -1,0 +1,1 @@
+"""From runs to tables: cleaning, densifying, the hull's complement, building"""
