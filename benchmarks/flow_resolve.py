@@ -37,7 +37,7 @@ from dclab_hyperlut.solver.core import newton
 from dclab_hyperlut.solver import Scene
 
 from dclab_hyperlut.solver.core import steady_fsi as steady
-from dclab_hyperlut.solver.core.continuation import model_for
+from dclab_hyperlut.solver.core.geometry import model_for
 from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
 from dclab_hyperlut.solver.cylinder.remesh_whole import remesh, settle
 

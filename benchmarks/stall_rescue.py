@@ -27,6 +27,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from stall_stretch import principal_stretches, surface_stretches  # noqa
 
+from dclab_hyperlut.solver.core import geometry
 from dclab_hyperlut.solver import Scene
 
 from dclab_hyperlut.solver.core import continuation as run
@@ -94,7 +95,7 @@ def smallest_mode(model, iterations=25):
 
 
 captured = {}
-original = run.measure
+original = geometry.measure
 
 
 def measure(model):
@@ -110,7 +111,7 @@ def measure(model):
     return original(model)
 
 
-run.measure = measure
+geometry.measure = measure
 scene = Scene(radius=key, resolution=res)
 t0 = time.perf_counter()
 with open(out, "a") as fh:

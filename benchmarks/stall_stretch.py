@@ -26,6 +26,7 @@ import json
 
 import numpy as np
 
+from dclab_hyperlut.solver.core import geometry
 from dclab_hyperlut.solver import Scene
 
 from dclab_hyperlut.solver.core import continuation as run
@@ -104,14 +105,14 @@ def main() -> None:
     emoduli = (args.emoduli if args.emoduli
                else np.geomspace(args.emax, args.emin, args.count))
     measured = {}
-    original = run.measure
+    original = geometry.measure
 
     def measure(model):
         measured.update(principal_stretches(model))
         measured.update(surface_stretches(model))
         return original(model)
 
-    run.measure = measure
+    geometry.measure = measure
     scene = Scene(radius=args.radius, resolution=args.resolution)
     for res in run.continuation(scene, emoduli, min_step=args.min_step):
         row = {"radius": args.radius, "emodulus": res.scene["emodulus"],

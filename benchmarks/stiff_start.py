@@ -20,7 +20,7 @@ import argparse
 import time
 
 from dclab_hyperlut.solver import Scene
-from dclab_hyperlut.solver.core.continuation import model_for
+from dclab_hyperlut.solver.core.geometry import model_for
 
 
 def stokes_own(model, emodulus: float):

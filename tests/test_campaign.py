@@ -31,7 +31,8 @@ from dclab_hyperlut.solver.tables.build import (build_table,
                                                reference_viscosity)
 from dclab_hyperlut.solver.campaign.runner import run_campaign, shard_dir
 from dclab_hyperlut.solver.tables.cleaning import clean_runs, ransac_polyfit
-from dclab_hyperlut.solver.core.continuation import SOFTEST_REASON, RunResult
+from dclab_hyperlut.solver.core.continuation import SOFTEST_REASON
+from dclab_hyperlut.solver.core.run_result import RunResult
 from dclab_hyperlut.solver.campaign.sampling import (R_MAX, R_MIN, sample_emoduli,
                                             sample_radii, sampling_plan)
 from dclab_hyperlut.solver.campaign.store import (append_runs, family_key, read_runs,

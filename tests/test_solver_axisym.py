@@ -13,6 +13,7 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut import cli  # noqa: E402
+from dclab_hyperlut.solver.core import geometry
 from dclab_hyperlut.solver.core import newton  # noqa: E402
 from dclab_hyperlut.solver import Fluid, Scene, simulate  # noqa: E402
 from dclab_hyperlut.solver.core import continuation as solver_run  # noqa: E402
@@ -43,7 +44,7 @@ def test_rigid_sphere_speed(lam):
 def test_undeformed_geometry_is_a_sphere():
     scene = Scene(radius=5.0, resolution="coarse")
     model = AxisymmetricFSI(scene)
-    obs = solver_run.measure(model)
+    obs = geometry.measure(model)
     assert obs.deform < 1e-8
     assert obs.volume == pytest.approx(4 / 3 * np.pi * 5.0**3, rel=1e-6)
     assert obs.area_um == pytest.approx(np.pi * 25, rel=1e-6)
@@ -98,13 +99,13 @@ def test_pseudo_transient_newton_keeps_the_steady_state():
     model = continued_model(Scene(radius=6.0, resolution="coarse"),
                             [200, 20, 5])
     start = model.gf.vec.FV().NumPy().copy()
-    d_start = solver_run.measure(model).deform
+    d_start = geometry.measure(model).deform
     model.set_emodulus(2.5)
     plain = model.newton(maxit=15)
-    d_plain = solver_run.measure(model).deform
+    d_plain = geometry.measure(model).deform
     model.gf.vec.FV().NumPy()[:] = start
     damped = model.newton(maxit=40, pseudo_time=10.0)
-    d_damped = solver_run.measure(model).deform
+    d_damped = geometry.measure(model).deform
     assert plain.converged and damped.converged
     assert damped.iterations > plain.iterations  # measured: 5 and 4
     assert d_damped == pytest.approx(d_plain, rel=1e-8)
@@ -126,11 +127,11 @@ def test_chord_steps_keep_the_steady_state():
         model.set_emodulus(emod)
         with newton.chord_steps(0.0):
             plain = model.newton(maxit=15)
-        d_plain = solver_run.measure(model).deform
+        d_plain = geometry.measure(model).deform
         model.gf.vec.FV().NumPy()[:] = start
         with newton.chord_steps(0.25):
             chord = model.newton(maxit=15)
-        d_chord = solver_run.measure(model).deform
+        d_chord = geometry.measure(model).deform
         assert plain.converged and chord.converged
         assert plain.chord_steps == 0 and chord.chord_steps > 0
         # measured at 2.5 kPa: 4 Jacobians; 1 and 7 chord steps
@@ -161,11 +162,11 @@ def test_one_remeshing_keeps_the_solution():
     from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 50, 20, 10, 5, 3])
-    before = solver_run.measure(model)
+    before = geometry.measure(model)
     new = remesh(model)
     rep = new.newton(maxit=20)
     assert rep.converged
-    after = solver_run.measure(new)
+    after = geometry.measure(new)
     assert new.min_jacobian() > 0.95  # the fresh mesh
     # measured: D -0.25 %, area -1e-4, volume +1e-5, speed +1.1e-4 (the
     # transfer error of the reference map, docs/solver.md)
@@ -182,7 +183,7 @@ def test_fluid_remeshing_carries_the_cell_exactly():
     from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
     model = continued_model(Scene(radius=7.82, resolution="coarse"),
                             [200, 50, 20, 10, 5, 3, 2])
-    before = solver_run.measure(model)
+    before = geometry.measure(model)
     for _ in range(2):
         new = remesh_fluid(model)
         rep = new.newton(maxit=20)
@@ -194,7 +195,7 @@ def test_fluid_remeshing_carries_the_cell_exactly():
         # -7e-6 to +2.6e-5; 4 Newton steps (1 and 5 chord steps)
         assert rep.converged and rep.iterations <= 6
         assert new.min_jacobian() > 0.9  # the fresh fluid mesh
-        after = solver_run.measure(new)
+        after = geometry.measure(new)
         assert after.deform == pytest.approx(before.deform, rel=5e-4)
         assert after.area_um == pytest.approx(before.area_um, rel=6e-5)
         assert after.volume == pytest.approx(before.volume, rel=2e-5)

@@ -105,3 +105,22 @@ def shape_observables(half_contour: np.ndarray, radius: float,
         strain_along=float((z.max() - z.min()) / (2 * radius) - 1),
         strain_across=float(r.max() / radius - 1),
         contour=closed)
+
+
+class StressPeaks:
+    """The observables of surface stresses with `pressure`, `shear` and
+    area `weights` per point"""
+    pressure: np.ndarray
+    shear: np.ndarray
+    weights: np.ndarray
+
+    @property
+    def peak_pressure(self) -> float:
+        """Largest surface pressure minus its mean over the surface [Pa]"""
+        mean = np.sum(self.pressure * self.weights) / np.sum(self.weights)
+        return float(np.max(self.pressure) - mean)
+
+    @property
+    def peak_shear(self) -> float:
+        """Largest magnitude of the shear stress [Pa]"""
+        return float(np.max(np.abs(self.shear)))

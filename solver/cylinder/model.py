@@ -27,21 +27,14 @@ from __future__ import annotations
 
 import logging
 
+from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
 from .mesh import MeshSpec, axisymmetric_mesh
 from ..core.scene import Scene
 from ..core.solid_law import elastic_stress
-from ..core.newton import NewtonReport, SolverError
 from ..core.steady_fsi import SteadyFSI, flow_units
-
-#: Relative weight of the mesh-extension operator (against the shear
-#: modulus times the channel radius); small enough not to change D
-EXTENSION_WEIGHT = 1e-4
 
 #: Mesh motion of the fluid: "harmonic" or "barrier"
 EXTENSION = "barrier"
-
-#: Weight of the volume term of the barrier extension
-EXTENSION_VOLUME = 1.0
 
 #: Mixed element of the cell: "P2+/P1disc" (displacement with cubic
 #: bubbles, discontinuous linear pressure: the volume is kept element by

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.observables import StressPeaks
+
 #: Points along the meridian where the stresses are evaluated
 STRESS_POINTS = 401
 
@@ -19,25 +21,6 @@ STRESS_POINTS = 401
 #: distance from the cell's centre (a point on the curved boundary may
 #: fall in the cell's elements; the next offset is tried there)
 FLUID_OFFSETS = (1e-6, 1e-4, 1e-3)
-
-
-class StressPeaks:
-    """The observables of surface stresses with `pressure`, `shear` and
-    area `weights` per point"""
-    pressure: np.ndarray
-    shear: np.ndarray
-    weights: np.ndarray
-
-    @property
-    def peak_pressure(self) -> float:
-        """Largest surface pressure minus its mean over the surface [Pa]"""
-        mean = np.sum(self.pressure * self.weights) / np.sum(self.weights)
-        return float(np.max(self.pressure) - mean)
-
-    @property
-    def peak_shear(self) -> float:
-        """Largest magnitude of the shear stress [Pa]"""
-        return float(np.max(np.abs(self.shear)))
 
 
 @dataclass

@@ -13,6 +13,7 @@ import shutil
 
 from .duct_flow import developed_flow
 from .mesh import MULTIPLICITY, Domain, MeshSpec3D, square_mesh
+from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
 from ..core.scene import Scene
 from ..core.solid_law import elastic_stress
 from ..core.steady_fsi import SteadyFSI, flow_units
@@ -177,7 +178,6 @@ class SquareFSI(SteadyFSI):
         self.set_inflow()
 
     def _build_forms(self):
-        from ..cylinder.model import EXTENSION_VOLUME, EXTENSION_WEIGHT
         ng = self.ng
         mesh = self.mesh
         sc = self.scene

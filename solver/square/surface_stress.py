@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import numpy as np
-from ..cylinder.surface_stress import StressPeaks
+from ..core.observables import StressPeaks
 from .model import SquareFSI
 
 

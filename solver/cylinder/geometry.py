@@ -1,0 +1,54 @@
+"""The cylinder's side of the continuation (:class:`.core.geometry.Geometry`)"""
+from __future__ import annotations
+
+import logging
+from typing import Callable
+
+import numpy as np
+
+from ..core.observables import ShapeObservables, StressPeaks
+from ..core.scene import Scene
+from .model import AxisymmetricFSI
+from .remesh_fluid import edge_turns, remesh_fluid
+from .remesh_whole import remesh
+from .shape import measure
+from .surface_stress import surface_stresses
+
+logger = logging.getLogger(__name__)
+
+#: A remeshing keeps the cell's elements (:mod:`.remesh_fluid`, exact)
+#: unless the interface turns by more than this multiple of the mesh's
+#: largest turn per edge (``MeshSpec.max_turn``) along one of its edges;
+#: then the cell is remeshed too, with shorter edges there
+#: (:mod:`.remesh_whole`)
+FULL_REMESH_TURN = 1.5
+
+
+class Cylinder:
+    """The axisymmetric cell in a tube"""
+
+    def model(self, scene: Scene) -> AxisymmetricFSI:
+        return AxisymmetricFSI(scene)
+
+    def options(self) -> dict:
+        return {}
+
+    def remeshings(self, model) -> list[Callable]:
+        turn = float(np.max(edge_turns(model))) / model.spec.max_turn
+        logger.debug("largest turn per edge %.2f of the limit", turn)
+        if turn <= FULL_REMESH_TURN:
+            return [remesh_fluid, remesh]
+        return [remesh, remesh_fluid]
+
+    def measure(self, model) -> ShapeObservables:
+        return measure(model)
+
+    def rotational_volume(self, model, shape: ShapeObservables) -> float:
+        # the cell is a body of revolution
+        return shape.volume
+
+    def surface_stresses(self, model) -> StressPeaks:
+        return surface_stresses(model)
+
+
+GEOMETRY = Cylinder()
