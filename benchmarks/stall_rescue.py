@@ -31,7 +31,7 @@ from dclab_hyperlut.solver.core import geometry
 from dclab_hyperlut.solver import Scene
 
 from dclab_hyperlut.solver.core import continuation as run
-from dclab_hyperlut.solver.campaign.runner import moduli_reached
+from dclab_hyperlut.solver.campaign.planning import moduli_reached
 from dclab_hyperlut.solver.cylinder.remesh_fluid import remesh_fluid
 from dclab_hyperlut.solver.cylinder.remesh_whole import remesh
 

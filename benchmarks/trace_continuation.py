@@ -26,7 +26,7 @@ import time
 from dclab_hyperlut.solver import Scene
 
 from dclab_hyperlut.solver.core import continuation as run
-from dclab_hyperlut.solver.campaign.runner import moduli_reached
+from dclab_hyperlut.solver.campaign.planning import moduli_reached
 
 
 class Ledger(logging.Handler):

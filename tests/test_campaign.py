@@ -24,12 +24,15 @@ import pandas as pd
 import pytest
 
 from dclab_hyperlut import cli
+from dclab_hyperlut.solver.campaign import executors
+from dclab_hyperlut.solver.campaign import planning
 from dclab_hyperlut.solver import Fluid, Scene
 from dclab_hyperlut.solver.campaign import runner as campaign_mod
 from dclab_hyperlut.solver.tables.build import (build_table,
                                                default_identifier,
                                                reference_viscosity)
-from dclab_hyperlut.solver.campaign.runner import run_campaign, shard_dir
+from dclab_hyperlut.solver.campaign.runner import run_campaign
+from dclab_hyperlut.solver.campaign.shards import shard_dir
 from dclab_hyperlut.solver.tables.cleaning import clean_runs, ransac_polyfit
 from dclab_hyperlut.solver.core.continuation import SOFTEST_REASON
 from dclab_hyperlut.solver.core.run_result import RunResult
@@ -466,7 +469,7 @@ def test_campaign_like_another_store(tmp_path):
     run_fake(coarse, FakeRunner(stall_below={r_stall: 1.0}, softest=True),
              RADII, EMODULI)
     medium = SCENE.with_(resolution="medium")
-    plan = campaign_mod.moduli_reached(coarse, medium)
+    plan = planning.moduli_reached(coarse, medium)
     runs = read_runs(coarse)
     assert sum(map(len, plan.values())) == runs["converged"].sum()
     assert plan[RADII[1]] == sorted([e for e in EMODULI if e >= 1.0]
@@ -484,7 +487,7 @@ def test_campaign_like_another_store(tmp_path):
         {"medium"}
     # another fluid is not "like" the coarse campaign
     with pytest.raises(ValueError, match="no converged run of this scene"):
-        campaign_mod.moduli_reached(coarse, Scene(resolution="medium"))
+        planning.moduli_reached(coarse, Scene(resolution="medium"))
     # a radius without moduli in the mapping
     with pytest.raises(ValueError, match="no Young's moduli given"):
         run_fake(tmp_path / "x.h5", FakeRunner(), [5.5], plan)
@@ -493,7 +496,7 @@ def test_campaign_like_another_store(tmp_path):
 def test_local_processes_single_threaded(tmp_path):
     """The default executor: spawned processes, one thread each"""
     store = tmp_path / "runs.h5"
-    env = {k: os.environ.get(k) for k in campaign_mod.SINGLE_THREADED}
+    env = {k: os.environ.get(k) for k in executors.SINGLE_THREADED}
     summary = run_campaign(store, SCENE, RADII[:2], EMODULI[:2], jobs=2,
                            runner=FakeRunner(), progress=False, poll=0.1)
     assert summary.complete and summary.stored == 4
@@ -760,7 +763,7 @@ def test_cli_campaign_and_build_table(tmp_path, monkeypatch, capsys):
     assert code == 0 and "24 of 24 runs stored" in capsys.readouterr().out
     assert seen["min_step"] == 0.05 and seen["chord_contraction"] == 0.25
     assert seen["scene"].resolution == "medium"
-    assert seen["emoduli"] == campaign_mod.moduli_reached(store,
+    assert seen["emoduli"] == planning.moduli_reached(store,
                                                           seen["scene"])
     for bad, error in ((["--min-step", "1.5"], "min_step must lie"),
                        (["--chord-contraction", "1"],

@@ -72,19 +72,20 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solver.campaign import runner as campaign
     from ..solver.campaign import sampling
+    from ..solver.campaign.planning import moduli_reached
+    from ..solver.campaign.runner import run_campaign
     try:
         scene = scene_from_args(args)
         if args.like:
-            emoduli = campaign.moduli_reached(args.like, scene)
+            emoduli = moduli_reached(args.like, scene)
             radii = list(emoduli)
         else:
             radii = sampling.sample_radii(args.radii, args.r_min,
                                           args.r_max)
             emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
                                               args.e_max)
-        summary = campaign.run_campaign(
+        summary = run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,
             retry_failed=args.retry_failed, contour=args.contour,

@@ -63,78 +63,23 @@ when its task ends.
 """
 from __future__ import annotations
 
-from concurrent.futures import (FIRST_COMPLETED, Executor, Future,
-                                ProcessPoolExecutor, wait)
-import contextlib
-import ctypes
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass, field
-import json
-import math
-import multiprocessing
 import os
 import pathlib
-import signal
-import sys
 import time
-import traceback
-from typing import Callable, Iterable, Iterator, Mapping, Sequence
+from typing import Callable, Sequence
 import uuid
 
-import numpy as np
 
 from ..core.continuation import SOFTEST_REASON, checked_min_step
 from ..core.scene import Scene
 from ..core.newton import checked_chord_contraction
-from .store import (append_runs, family_key, read_runs, run_key, run_record,
-                    scene_from_dict)
-
-#: A runner: (scene, moduli [kPa]) -> one RunResult per modulus, from
-#: stiff to soft (:func:`dclab_hyperlut.solver.core.continuation.continuation`)
-Runner = Callable[[Scene, Sequence[float]], Iterable]
-
-#: Environment of the local worker processes: one thread each
-SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-                   "MKL_NUM_THREADS": "1"}
-
-
-@dataclass(frozen=True)
-class RadiusTask:
-    """The moduli of one radius, solved in one continuation
-
-    Parameters
-    ----------
-    scene
-        The scene with the task's radius [µm]
-    emoduli
-        Young's moduli [kPa] not yet in the store
-    shard
-        JSON-lines file for the results (written only if its folder
-        exists where the task runs)
-    runner
-        The runner (None: the solver's continuation)
-    contour
-        Keep the contours
-    min_step
-        The continuation's smallest step (None: the runner's default;
-        :func:`dclab_hyperlut.solver.core.continuation.continuation`)
-    chord_contraction
-        Newton's chord steps (None: the runner's default; see
-        :func:`dclab_hyperlut.solver.core.continuation.continuation`)
-    """
-    scene: Scene
-    emoduli: tuple[float, ...]
-    shard: str
-    runner: Runner | None = None
-    contour: bool = False
-    min_step: float | None = None
-    chord_contraction: float | None = None
-
-
-@dataclass
-class TaskOutcome:
-    """What a task returns: its records and its error, if any"""
-    records: list[dict]
-    error: str | None = None
+from .store import append_runs, read_runs, run_key
+from .executors import SINGLE_THREADED, environment, make_executor
+from .planning import Moduli, plan_tasks
+from .shards import Shards, shard_dir
+from .tasks import RadiusTask, Runner, solve_radius
 
 
 @dataclass
@@ -169,254 +114,6 @@ class CampaignSummary:
             text += (f"; {len(self.errors)} radii failed (run the campaign "
                      "again to resume them)")
         return text
-
-
-def _worker_init() -> None:
-    """Local workers: single-threaded solvers that die with the parent"""
-    os.environ.update(SINGLE_THREADED)
-    if sys.platform.startswith("linux"):
-        # a campaign killed with kill -9 takes its workers with it
-        # (prctl PR_SET_PDEATHSIG), instead of leaving them computing
-        with contextlib.suppress(OSError, AttributeError):
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGKILL)
-
-
-@contextlib.contextmanager
-def _environment(values: dict[str, str]) -> Iterator[None]:
-    """Set environment variables for processes started in the block"""
-    old = {k: os.environ.get(k) for k in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for key, value in old.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
-
-
-def solve_radius(task: RadiusTask) -> TaskOutcome:
-    """Run one task (in a worker): records to the shard as they come
-
-    Parameters
-    ----------
-    task
-        The radius, its moduli and its shard
-
-    Returns
-    -------
-    outcome
-        The records (:func:`.store.run_record`) and the error (a
-        traceback) if the runner raised
-    """
-    os.environ.update(SINGLE_THREADED)
-    runner = task.runner
-    if runner is None:
-        from ..core.continuation import continuation as runner
-    shard = pathlib.Path(task.shard)
-    write = shard.parent.is_dir()  # the parent's folder, if shared
-    records: list[dict] = []
-    options = {name: value for name, value in
-               (("min_step", task.min_step),
-                ("chord_contraction", task.chord_contraction))
-               if value is not None}
-    try:
-        for result in runner(task.scene, list(task.emoduli), **options):
-            rec = run_record(result, contour=task.contour)
-            records.append(rec)
-            if write:
-                with open(shard, "a", encoding="utf-8") as fd:
-                    fd.write(json.dumps(rec) + "\n")
-                    fd.flush()
-                    os.fsync(fd.fileno())
-    except Exception:
-        return TaskOutcome(records, traceback.format_exc())
-    return TaskOutcome(records)
-
-
-def shard_dir(store_path: str | os.PathLike) -> pathlib.Path:
-    """Folder of the shards of a store's running tasks"""
-    path = pathlib.Path(store_path)
-    return path.with_name(path.name + ".shards")
-
-
-class _Shards:
-    """The parent's reader of the shards: new complete lines only"""
-
-    def __init__(self, folder: pathlib.Path):
-        self.folder = folder
-        self.offsets: dict[pathlib.Path, int] = {}
-
-    def read(self, path: pathlib.Path) -> list[dict]:
-        offset = self.offsets.get(path, 0)
-        try:
-            with open(path, "rb") as fd:
-                fd.seek(offset)
-                data = fd.read()
-        except FileNotFoundError:
-            return []
-        end = data.rfind(b"\n") + 1  # a partial last line waits
-        self.offsets[path] = offset + end
-        out = []
-        for line in data[:end].splitlines():
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                pass  # a line cut by a killed writer
-        return out
-
-    def read_all(self) -> list[dict]:
-        return [rec for path in sorted(self.folder.glob("*.jsonl"))
-                for rec in self.read(path)]
-
-    def remove(self, path: pathlib.Path) -> None:
-        path.unlink(missing_ok=True)
-        self.offsets.pop(path, None)
-
-    def clear(self) -> None:
-        """Remove every shard and the folder"""
-        for path in list(self.folder.glob("*.jsonl")):
-            self.remove(path)
-        with contextlib.suppress(OSError):
-            self.folder.rmdir()
-
-
-def _make_executor(executor, jobs: int) -> tuple[Executor, Callable]:
-    """The executor and how to close it"""
-    if isinstance(executor, Executor):
-        return executor, lambda cancel: None
-    if isinstance(executor, str):
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ImportError("A Dask scheduler needs the extra "
-                              "'distributed': pip install "
-                              "'dclab-hyperlut[distributed]'") from None
-        client = Client(executor)
-        pool = client.get_executor(pure=False)
-
-        def close(cancel: bool) -> None:
-            pool.shutdown(wait=not cancel)
-            client.close()
-        return pool, close
-    if executor is not None:
-        raise TypeError("`executor` must be None, a Dask scheduler address "
-                        f"or a concurrent.futures.Executor, got {executor!r}")
-    pool = ProcessPoolExecutor(
-        max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-        initializer=_worker_init)
-
-    def close(cancel: bool) -> None:
-        pool.shutdown(wait=not cancel, cancel_futures=cancel)
-    return pool, close
-
-
-#: Young's moduli [kPa] of every radius, or radius [µm] -> its moduli
-Moduli = Sequence[float] | Mapping[float, Sequence[float]]
-
-
-def _moduli_of(emoduli: Moduli, radius: float) -> Sequence[float]:
-    """The moduli of `radius` in a sampling (:data:`Moduli`)"""
-    if not isinstance(emoduli, Mapping):
-        return emoduli
-    for key, values in emoduli.items():
-        if math.isclose(float(key), radius, rel_tol=1e-9, abs_tol=0):
-            return values
-    raise ValueError(f"no Young's moduli given for the radius {radius} um")
-
-
-def moduli_reached(store_path: str | os.PathLike, scene: Scene
-                   ) -> dict[float, list[float]]:
-    """The radii and moduli of another campaign's converged runs
-
-    To run a table again at another resolution preset on the same
-    sampling and only as far as it reached (the campaign of a coarse
-    preset knows where each radius stalls: a finer one then spends no
-    time searching for that edge). Softest states of stalled radii
-    (:data:`.run.SOFTEST_REASON`) count as converged runs.
-
-    Parameters
-    ----------
-    store_path
-        The other campaign's run store
-    scene
-        The new campaign's scene: the stored runs must have the same
-        scene up to radius, modulus and resolution preset
-
-    Returns
-    -------
-    moduli
-        Radius [µm] -> Young's moduli [kPa], stiff to soft
-    """
-    frame = read_runs(store_path)
-    want = family_key(scene.with_(resolution="coarse"))
-    same = np.array([family_key(scene_from_dict(sc).with_(
-        resolution="coarse")) == want for sc in frame["scene"]], dtype=bool)
-    frame = frame[same & frame["converged"].astype(bool).to_numpy()]
-    if frame.empty:
-        raise ValueError(f"{store_path} holds no converged run of this "
-                         "scene (up to the resolution preset)")
-    out: dict[float, list[float]] = {}
-    for radius, emod in zip(frame["radius"].astype(float),
-                            frame["emodulus"].astype(float)):
-        out.setdefault(radius, []).append(emod)
-    return {r: sorted(set(e), reverse=True) for r, e in sorted(out.items())}
-
-
-def plan_tasks(store_path: str | os.PathLike, scene: Scene,
-               radii: Sequence[float], emoduli: Moduli,
-               retry_failed: bool = False
-               ) -> tuple[dict[float, list[float]], int, int]:
-    """The moduli each radius still needs
-
-    Parameters
-    ----------
-    store_path
-        The run store
-    scene
-        The campaign's scene (its radius and modulus are ignored)
-    radii
-        Radii [µm]
-    emoduli
-        Young's moduli [kPa] of every radius, or radius -> its moduli
-        (:func:`moduli_reached`)
-    retry_failed
-        Run the not-converged runs again, and the moduli below them
-
-    Returns
-    -------
-    todo
-        Radius -> moduli to run, stiff to soft (radii without any left
-        out)
-    skipped_done
-        Runs already in the store
-    skipped_stalled
-        Runs skipped at or below a stored stall of their radius
-    """
-    frame = read_runs(store_path)
-    frame = frame[frame["family"] == family_key(scene)]
-    converged = dict(zip(frame["key"], frame["converged"].astype(bool)))
-    todo, done, stalled = {}, 0, 0
-    for radius in sorted({float(r) for r in radii}):
-        here = frame[np.isclose(frame["radius"].astype(float), radius,
-                                rtol=1e-9, atol=0)]
-        failed = here["emodulus"][~here["converged"].astype(bool)]
-        stall = float(failed.max()) if len(failed) else 0.0
-        left = []
-        for emod in sorted({float(e) for e in _moduli_of(emoduli, radius)},
-                           reverse=True):
-            key = run_key(scene.with_(radius=radius, emodulus=emod))
-            if key in converged and (converged[key] or not retry_failed):
-                done += 1
-            elif emod <= stall and not retry_failed:
-                stalled += 1
-            else:
-                left.append(emod)
-        if left:
-            todo[radius] = left
-    return todo, done, stalled
 
 
 def run_campaign(store_path: str | os.PathLike, scene: Scene,
@@ -484,7 +181,7 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
     store_path = pathlib.Path(store_path)
     folder = shard_dir(store_path)
     folder.mkdir(parents=True, exist_ok=True)
-    shards = _Shards(folder)
+    shards = Shards(folder)
     stored = set(read_runs(store_path, latest=False)["key"])
     summary = CampaignSummary()
     bar = None
@@ -533,8 +230,8 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         bar = tqdm(total=summary.planned, unit="run", dynamic_ncols=True)
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo)))
     cancel = True
-    with _environment(SINGLE_THREADED if executor is None else {}):
-        pool, close = _make_executor(executor, jobs)
+    with environment(SINGLE_THREADED if executor is None else {}):
+        pool, close = make_executor(executor, jobs)
         try:
             pending: dict[Future, RadiusTask] = {}
             # largest cells first: they take longest
