@@ -193,7 +193,7 @@ def test_regenerated_table_in_dclab_against_he_2d_fem_22():
     identity), every 4th record with D > 5e-4: 99.5 % of them inside
     ours, median |E/E_ref - 1| 0.27 %, 95th percentile 0.84 % (all
     records: the same,
-    ``benchmarks/table_vs_reference.py``; the issue asks for 1 % and
+    ``validation/table_vs_reference.py``; the issue asks for 1 % and
     3 %). And ds["emodulus"] with our table equals our plugin's lookup.
     """
     table = dh.catalog.load_table("HE-2D-NGS-26")
@@ -225,7 +225,7 @@ def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
     D > 5e-4: 85 % of them inside ours (its runs reach D 0.024-0.07).
     Above D = 0.005: median |E/E_ref - 1| 1.0 %, 95th percentile 2.2 %.
     Below, the reference's D carries an offset: D E^2 of its stiff cells
-    grows instead of tending to a constant (``benchmarks/stiff_limit.py``;
+    grows instead of tending to a constant (``validation/stiff_limit.py``;
     ours is flat, ``test_solver_square.py``). Over all records the 95th
     percentile is 12 %; with the reference's D lowered by 1.5e-4 it is
     1.7 % (median 0.51 %).

@@ -1,7 +1,4 @@
 """Densified tables (:mod:`dclab_hyperlut.solver.tables.densify`)"""
-import importlib.util
-import pathlib
-import sys
 
 import numpy as np
 import pandas as pd
@@ -9,7 +6,6 @@ import pytest
 
 from dclab_hyperlut.solver.tables.densify import densify
 
-BENCHMARKS = pathlib.Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 def power_runs(radii, emoduli):
@@ -67,23 +63,17 @@ def test_reference_runs_from_a_sparse_sampling():
     sampling of them, densified, looks up E within 0.6 % (95th
     percentile) for 0.002 < D < 0.02, where the raw 84 runs are more
     than 3 % off (measured 0.23 % and 6.6 %,
-    ``benchmarks/table_densify.py``)"""
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        spec = importlib.util.spec_from_file_location(
-            "table_densify", BENCHMARKS / "table_densify.py")
-        bench = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(bench)
-    finally:
-        sys.path.remove(str(BENCHMARKS))
+    ``validation/table_densify.py``)"""
     from dclab.features.emodulus import load_lut
+    from dclab_hyperlut.solver.tables.reference_runs import (
+        GRIDS, all_reference_runs, lookup_error, subsample)
     lut, _ = load_lut("HE-2D-FEM-22")
-    truth = bench.reference_runs(lut, bench.GRIDS["HE-2D-FEM-22"])
-    runs = bench.campaign(truth, 10, 14)
+    truth = all_reference_runs(lut, GRIDS["HE-2D-FEM-22"])
+    runs = subsample(truth, 10, 14)
     assert len(runs) == 84
     p95 = {}
     for factor in (1, 4):
-        dev, d = bench.lookup_error(densify(runs, factor), truth)
+        dev, d = lookup_error(densify(runs, factor), truth)
         band = (d > 0.002) & (d <= 0.02)
         assert band.sum() > 5000
         p95[factor] = np.percentile(dev[band], 95)

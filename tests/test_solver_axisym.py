@@ -523,7 +523,7 @@ def test_seed_point_against_the_reference_run():
     solved directly through 1.1 kPa (remeshing on the way), against the
     reference's own COMSOL run of that cell: HE-2D-FEM-22's records of
     its radius 124 (7.818 um) at 1.007 and 0.977 kPa, interpolated in
-    log-log (benchmarks/reference_runs.py finds them; D = 0.0696).
+    log-log (validation/reference_runs.py finds them; D = 0.0696).
     Measured: coarse 0.0692 (-0.6 %), fine 0.0690; the paper's 0.071
     is 1.9 % above the reference's run (docs/solver.md)"""
     from dclab.features.emodulus import load_lut
@@ -558,7 +558,7 @@ def test_smallest_softest_corner():
     from dclab.features.emodulus.load import load_lut
     from dclab_hyperlut.solver import continuation
     scene = Scene(radius=3.09, resolution="coarse")
-    # two continuations, as benchmarks/corners.py: straight to 0.377 kPa
+    # two continuations, as validation/corners.py: straight to 0.377 kPa
     # in 65 s, through 30 kPa in 260 s (the path sets the remeshings)
     stiff, = continuation(scene, [30.0])
     soft, = continuation(scene, [0.377])

@@ -120,7 +120,7 @@ def test_stiff_cell_is_the_rigid_sphere():
 def test_stiff_limit_deformation_falls_as_one_over_e_squared():
     """D is quadratic in a small shape perturbation, which is linear in
     1/E for a stiff cell: D E^2 tends to a constant, with no offset in D
-    (HE-3D-FEM-22 carries one of about 2e-4: benchmarks/stiff_limit.py,
+    (HE-3D-FEM-22 carries one of about 2e-4: validation/stiff_limit.py,
     docs/square.md)"""
     from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.shape import measure

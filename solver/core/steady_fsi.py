@@ -164,12 +164,11 @@ class SteadyFSI:
 
         For a power law: Stokes flow at the power law's consistency first
         (one linear solve, whatever the flow before, the scene's boundary
-        data kept), then Newton's method for the power law from it. From
-        the flow carried over to a new mesh
-        (:func:`.remesh.transfer_flow`), Newton's method for the power
-        law converged linearly, in 13-26 steps at the medium preset; from
-        the Stokes flow in 6-8 (session 12,
-        ``benchmarks/flow_resolve.py``).
+        data kept), then Newton's method for the power law from it: from
+        the flow carried over to a new mesh Newton's method for the power
+        law converges linearly (13-26 steps at the medium preset), from
+        the Stokes flow in 6-8 (``tests/test_solver_axisym.py::
+        test_flow_solve_from_stokes_reaches_the_same_flow_in_fewer_steps``).
 
         Parameters
         ----------

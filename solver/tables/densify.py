@@ -3,7 +3,7 @@
 A table is looked up by piecewise linear interpolation in the (area,
 deformation) plane. Between sparse runs that interpolation is the
 table's largest error: 140 runs (10 radii x 14 moduli) leave 4 % in E
-at the 95th percentile (``benchmarks/table_densify.py``), while each
+at the 95th percentile (``validation/table_densify.py``), while each
 run's own error is below 1 %. The runs, though, sample smooth functions
 of the cell's radius and modulus, area(r, E) and D(r, E), and these
 interpolate far better in (log r, log E) than the table's E does in
@@ -25,7 +25,7 @@ import pandas as pd
 from scipy.interpolate import PchipInterpolator
 
 #: Dense steps per sampling step, in log r and in log E (4: within
-#: 0.1 % of 8 at 10 x 14 runs, ``benchmarks/table_densify.py``)
+#: 0.1 % of 8 at 10 x 14 runs, ``validation/table_densify.py``)
 FACTOR = 4
 
 #: Columns interpolated in their logarithm (the others linearly)

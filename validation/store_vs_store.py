@@ -13,7 +13,7 @@ the softest modulus converged.
 
 Usage::
 
-    python benchmarks/store_vs_store.py \\
+    python validation/store_vs_store.py \\
         lut_data/stores/HE-2D-NGS-26-coarse.h5 \\
         lut_data/stores/HE-2D-NGS-26-medium-like-coarse.h5
 """

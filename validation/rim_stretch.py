@@ -15,7 +15,7 @@ Lett. 95, 111901) and wrinkles at 0.544 (Biot 1963).
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/rim_stretch.py \\
+    OPENBLAS_NUM_THREADS=1 python validation/rim_stretch.py \\
         --resolution coarse --emoduli 5 3 2.5 2.2
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """A sparse campaign's table with and without densification (#4)
 
 The truth is HE-2D-FEM-22's own runs: its records are COMSOL runs on a
-grid of radii (``benchmarks/reference_runs.py`` recovers each record's
+grid of radii (``validation/reference_runs.py`` recovers each record's
 radius, 134 radii from 3.09 µm). A campaign of `nr` radii x `ne` moduli
 is imitated by taking `nr` of those radii (equidistant in index, so in
 r²) and the reference moduli nearest to `ne` equidistant in E^-1/2;
@@ -15,57 +15,21 @@ truth's own rounding (5-10 % in D, 2.5-5 % in E) dominates.
 
 Usage::
 
-    python benchmarks/table_densify.py
-    python benchmarks/table_densify.py --sampling 10x14 20x30 --factor 2 4 8
+    python validation/table_densify.py
+    python validation/table_densify.py --sampling 10x14 20x30 --factor 2 4 8
 """
 from __future__ import annotations
 
 import argparse
 
 import numpy as np
-import pandas as pd
 from dclab.features.emodulus import load_lut
-from scipy.interpolate import LinearNDInterpolator
 
 from dclab_hyperlut.solver.tables.densify import densify
-from reference_runs import GRIDS, track
+from dclab_hyperlut.solver.tables.reference_runs import (
+    GRIDS, all_reference_runs, lookup_error, subsample)
 
 BANDS = ((5e-4, 2e-3), (2e-3, 5e-3), (5e-3, 0.02), (0.02, 0.2))
-
-
-def reference_runs(lut: np.ndarray, grid: dict) -> pd.DataFrame:
-    """Every tracked record: radius [µm], emodulus [kPa], area_um, deform"""
-    rows = []
-    for k in range(grid["count"]):
-        radius = np.sqrt(grid["r_min"]**2 + k * grid["step"])
-        rows += [(radius, e, a, d) for e, a, d in track(lut, k, grid)]
-    return pd.DataFrame(rows, columns=["radius", "emodulus", "area_um",
-                                       "deform"])
-
-
-def campaign(truth: pd.DataFrame, nr: int, ne: int) -> pd.DataFrame:
-    """The runs of an `nr` x `ne` sampling of the truth"""
-    radii = np.unique(truth["radius"])
-    moduli = np.unique(truth["emodulus"])
-    pick_r = radii[np.unique(np.round(np.linspace(0, len(radii) - 1, nr))
-                             .astype(int))]
-    s = np.linspace(moduli.max()**-0.5, moduli.min()**-0.5, ne)
-    pick_e = np.unique([moduli[np.argmin(abs(moduli - t))] for t in s**-2])
-    return truth[truth["radius"].isin(pick_r)
-                 & truth["emodulus"].isin(pick_e)].reset_index(drop=True)
-
-
-def lookup_error(table: pd.DataFrame, truth: pd.DataFrame
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """|E / E_true - 1| and D of the truth's records inside the table"""
-    norm = np.array([truth["area_um"].max(), truth["deform"].max()])
-    pts = table[["area_um", "deform"]].to_numpy() / norm
-    interp = LinearNDInterpolator(pts, table["emodulus"].to_numpy())
-    valid = truth[truth["deform"] > 5e-4]
-    est = interp(valid[["area_um", "deform"]].to_numpy() / norm)
-    ok = np.isfinite(est)
-    dev = np.abs(est[ok] / valid["emodulus"].to_numpy()[ok] - 1)
-    return dev, valid["deform"].to_numpy()[ok]
 
 
 def main() -> None:
@@ -79,7 +43,7 @@ def main() -> None:
                     help="densification factors (1: the raw runs)")
     args = ap.parse_args()
     lut, _ = load_lut(args.reference)
-    truth = reference_runs(lut, GRIDS[args.reference])
+    truth = all_reference_runs(lut, GRIDS[args.reference])
     print(f"{args.reference}: {len(truth)} tracked records, "
           f"{truth['radius'].nunique()} radii, "
           f"{truth['emodulus'].nunique()} moduli\n")
@@ -88,7 +52,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|" + "---|" * len(BANDS))
     for sampling in args.sampling:
         nr, ne = (int(v) for v in sampling.split("x"))
-        runs = campaign(truth, nr, ne)
+        runs = subsample(truth, nr, ne)
         for factor in args.factor:
             table = densify(runs, factor)
             dev, d = lookup_error(table, truth)

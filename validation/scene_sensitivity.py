@@ -6,7 +6,7 @@ area and cell speed of each against the default scene.
 
 Usage::
 
-    python benchmarks/scene_sensitivity.py --radius 6.094 --emodulus 2.112
+    python validation/scene_sensitivity.py --radius 6.094 --emodulus 2.112
 """
 from __future__ import annotations
 

@@ -13,8 +13,8 @@ thinned table's hull (and for those with D > 0.005).
 
 Usage::
 
-    python benchmarks/table_density.py
-    python benchmarks/table_density.py --lut HE-2D-FEM-22 --steps 1,2 4,4 8,8
+    python validation/table_density.py
+    python validation/table_density.py --lut HE-2D-FEM-22 --steps 1,2 4,4 8,8
 """
 from __future__ import annotations
 

@@ -10,7 +10,7 @@ with HE-3D-FEM-22's own run of the cell (``reference_runs.py``).
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/square_seed_continuation.py \\
+    OPENBLAS_NUM_THREADS=1 python validation/square_seed_continuation.py \\
         --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre]
 
 Medium, 1 process: about 25 minutes to 1.2 kPa.
@@ -22,7 +22,7 @@ import time
 
 from dclab.features.emodulus import load_lut
 
-from reference_runs import GRIDS, reference_run
+from dclab_hyperlut.solver.tables.reference_runs import GRIDS, reference_run
 
 SEED_RADIUS = 7.82  # [um]
 

@@ -5,13 +5,13 @@ against D = 0.071. This prints, for E = 1 kPa, the D that dclab's own
 lookup in HE-2D-FEM-22 gives at several areas (the D whose E is 1 kPa,
 found on a fine D grid), the area at which the table's D is 0.071, and
 the reference's own COMSOL run of the 7.82 um cell (its area and D,
-``benchmarks/reference_runs.py``). With ``--solve PRESET`` it also runs
+``validation/reference_runs.py``). With ``--solve PRESET`` it also runs
 this solver's continuation 1.1 -> 1 kPa for the cell (coarse: about 2
 minutes).
 
 Usage::
 
-    python benchmarks/seed_point.py [--solve coarse]
+    python validation/seed_point.py [--solve coarse]
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ import argparse
 import numpy as np
 from dclab.features.emodulus import get_emodulus, load_lut
 
-from reference_runs import GRIDS, reference_run
+from dclab_hyperlut.solver.tables.reference_runs import GRIDS, reference_run
 
 SEED_RADIUS = 7.82  # [um]
 SEED_EMODULUS = 1.0  # [kPa]

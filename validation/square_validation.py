@@ -10,12 +10,12 @@ rotational volume, and E against HE-3D-FEM-22 at the same (area, D).
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py rigid
-    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py seed \\
+    OPENBLAS_NUM_THREADS=1 python validation/square_validation.py rigid
+    OPENBLAS_NUM_THREADS=1 python validation/square_validation.py seed \\
         --resolution coarse medium --emoduli 5 3 2
-    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py refine \
+    OPENBLAS_NUM_THREADS=1 python validation/square_validation.py refine \
         --resolution coarse --scales 1 0.8 0.64 --sizes cell far
-    OPENBLAS_NUM_THREADS=1 python benchmarks/square_validation.py seed \
+    OPENBLAS_NUM_THREADS=1 python validation/square_validation.py seed \
         --resolution medium --wall band graded --emoduli 5 3 2
 
 ``--wall``: the wall band's element size graded with the local gap (the

@@ -13,8 +13,8 @@ rounding alone is 2.5-5 % in E.
 
 Usage::
 
-    python benchmarks/table_vs_reference.py lut_data/HE-2D-NGS-26.h5
-    python benchmarks/table_vs_reference.py a.h5 b.h5 --reference HE-2D-FEM-22
+    python validation/table_vs_reference.py lut_data/HE-2D-NGS-26.h5
+    python validation/table_vs_reference.py a.h5 b.h5 --reference HE-2D-FEM-22
 """
 from __future__ import annotations
 

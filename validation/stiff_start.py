@@ -11,7 +11,7 @@ power-law Newton steps, seconds, cell speed.
 Usage::
 
     PATH=.venv/bin:$PATH OPENBLAS_NUM_THREADS=1 python \\
-        benchmarks/stiff_start.py --resolution medium --radii 3.09 9.6
+        validation/stiff_start.py --resolution medium --radii 3.09 9.6
     ... --geometry square --resolution coarse --radii 7.82
 """
 from __future__ import annotations

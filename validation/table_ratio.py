@@ -12,8 +12,8 @@ both tables' isoelasticity lines.
 
 Usage::
 
-    python benchmarks/table_ratio.py HE-3D-FEM-22 HE-2D-FEM-22
-    python benchmarks/table_ratio.py HE-3D-FEM-22 HE-2D-FEM-22 \\
+    python validation/table_ratio.py HE-3D-FEM-22 HE-2D-FEM-22
+    python validation/table_ratio.py HE-3D-FEM-22 HE-2D-FEM-22 \\
         --figure docs/figures/square_vs_cylinder_dclab.png
 """
 from __future__ import annotations

@@ -7,8 +7,8 @@ E / E_ref.
 
 Usage::
 
-    python benchmarks/le_law.py linear-elastic 9.2:12:8 3.4:1.9896:1.5902
-    python benchmarks/le_law.py saint-venant-kirchhoff 9.2:12:8
+    python validation/le_law.py linear-elastic 9.2:12:8 3.4:1.9896:1.5902
+    python validation/le_law.py saint-venant-kirchhoff 9.2:12:8
 
 A scene is RADIUS:E1:E2:... [um:kPa], one continuation through the
 moduli.

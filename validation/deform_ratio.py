@@ -10,7 +10,7 @@ it), and the ratio; printed per radius: the median ratio and its range.
 
 Usage::
 
-    python benchmarks/deform_ratio.py lut_data/stores/HE-3D-NGS-26-medium-v2.h5 \\
+    python validation/deform_ratio.py lut_data/stores/HE-3D-NGS-26-medium-v2.h5 \\
         --table HE-2D-NGS-26
 """
 from __future__ import annotations

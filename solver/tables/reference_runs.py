@@ -1,4 +1,4 @@
-"""The reference tables' own runs at a given radius (docs/solver.md)
+"""The reference tables' own runs: HE-2D-FEM-22's and HE-3D-FEM-22's records by radius
 
 HE-2D-FEM-22 and HE-3D-FEM-22 are not tables of isoelastics drawn after
 the fact: each record is one COMSOL run, on a grid of radii equidistant
@@ -21,10 +21,10 @@ without the table's interpolation in (area, D).
 
 Usage::
 
-    python benchmarks/reference_runs.py --radius 7.82 --emodulus 1.0
-    python benchmarks/reference_runs.py --reference HE-3D-FEM-22 \\
+    python validation/reference_runs.py --radius 7.82 --emodulus 1.0
+    python validation/reference_runs.py --reference HE-3D-FEM-22 \\
         --radius 7.82 --emodulus 1.0 5.0
-    python benchmarks/reference_runs.py --store \\
+    python validation/reference_runs.py --store \\
         lut_data/stores/HE-2D-NGS-26-coarse.h5
 """
 from __future__ import annotations
@@ -33,6 +33,8 @@ import argparse
 import math
 
 import numpy as np
+import pandas as pd
+from scipy.interpolate import LinearNDInterpolator
 from dclab.features.emodulus import load_lut
 
 from dclab_hyperlut.solver.campaign.store import read_runs
@@ -137,6 +139,41 @@ def reference_run(lut: np.ndarray, radius: float, emodulus: float,
     if min(abs(w), abs(1 - w)) <= NEAREST and near is not None:
         return near
     return None
+
+
+def all_reference_runs(lut: np.ndarray, grid: dict) -> pd.DataFrame:
+    """Every tracked record: radius [µm], emodulus [kPa], area_um, deform"""
+    rows = []
+    for k in range(grid["count"]):
+        radius = np.sqrt(grid["r_min"]**2 + k * grid["step"])
+        rows += [(radius, e, a, d) for e, a, d in track(lut, k, grid)]
+    return pd.DataFrame(rows, columns=["radius", "emodulus", "area_um",
+                                       "deform"])
+
+
+def subsample(truth: pd.DataFrame, nr: int, ne: int) -> pd.DataFrame:
+    """The runs of an `nr` x `ne` sampling of the truth"""
+    radii = np.unique(truth["radius"])
+    moduli = np.unique(truth["emodulus"])
+    pick_r = radii[np.unique(np.round(np.linspace(0, len(radii) - 1, nr))
+                             .astype(int))]
+    s = np.linspace(moduli.max()**-0.5, moduli.min()**-0.5, ne)
+    pick_e = np.unique([moduli[np.argmin(abs(moduli - t))] for t in s**-2])
+    return truth[truth["radius"].isin(pick_r)
+                 & truth["emodulus"].isin(pick_e)].reset_index(drop=True)
+
+
+def lookup_error(table: pd.DataFrame, truth: pd.DataFrame
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """|E / E_true - 1| and D of the truth's records inside the table"""
+    norm = np.array([truth["area_um"].max(), truth["deform"].max()])
+    pts = table[["area_um", "deform"]].to_numpy() / norm
+    interp = LinearNDInterpolator(pts, table["emodulus"].to_numpy())
+    valid = truth[truth["deform"] > 5e-4]
+    est = interp(valid[["area_um", "deform"]].to_numpy() / norm)
+    ok = np.isfinite(est)
+    dev = np.abs(est[ok] / valid["emodulus"].to_numpy()[ok] - 1)
+    return dev, valid["deform"].to_numpy()[ok]
 
 
 def check_grid(lut: np.ndarray, grid: dict, store: str | None) -> None:

@@ -7,7 +7,7 @@ smallest mesh Jacobian, seconds.
 
 Usage::
 
-    python benchmarks/validate_solver.py --emodulus 1.5 1.3 1.0 \\
+    python validation/validate_solver.py --emodulus 1.5 1.3 1.0 \\
         --threshold 0 0.85 --resolution coarse
 """
 from __future__ import annotations

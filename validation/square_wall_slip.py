@@ -8,7 +8,7 @@ fluid mesh's smallest Jacobian, and where it is, per modulus; with
 converged state of each setting.
 
     OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 python \\
-        benchmarks/square_wall_slip.py --resolution medium \\
+        validation/square_wall_slip.py --resolution medium \\
         --emoduli 5 3 2.5 2.2 2 1.8 1.7 1.6 1.5 1.4
 """
 from __future__ import annotations
@@ -53,6 +53,7 @@ def plane_lines(model) -> list[np.ndarray]:
 
 def run(resolution: str, emoduli: list[float], slip: bool):
     from dclab_hyperlut.solver.square import model as square
+    from dclab_hyperlut.solver.square import shape
     from dclab_hyperlut.solver.core.scene import Scene
     square.WALL_SLIP = slip
     model = square.SquareFSI(Scene(geometry="square", resolution=resolution,

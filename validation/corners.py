@@ -14,7 +14,7 @@ exact lookup (NaN outside its hull). Session 13, coarse: 5, 10, 65 and
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/corners.py --resolution coarse
+    OPENBLAS_NUM_THREADS=1 python validation/corners.py --resolution coarse
 """
 from __future__ import annotations
 

@@ -14,9 +14,9 @@ D + D0.
 
 Usage::
 
-    python benchmarks/compare_store.py lut_data/stores/HE-2D-NGS-26-coarse.h5 \\
+    python validation/compare_store.py lut_data/stores/HE-2D-NGS-26-coarse.h5 \\
         --reference HE-2D-FEM-22
-    python benchmarks/compare_store.py \\
+    python validation/compare_store.py \\
         lut_data/stores/LE-2D-NGS-validation-coarse.h5 \\
         --reference LE-2D-FEM-19 --max-deform 0.05 --deform-bands 0.005 0.02
 """
@@ -45,7 +45,7 @@ def main() -> None:
     ap.add_argument("--deform-offset", type=float, default=0.0,
                     metavar="D0", help="look the reference up at D + D0: "
                     "the comparison if the reference's deformations carry "
-                    "an additive offset D0 (benchmarks/stiff_limit.py; "
+                    "an additive offset D0 (validation/stiff_limit.py; "
                     "default 0)")
     ap.add_argument("--per-run", action="store_true",
                     help="also print E_ours / E_ref (D) of each run, per "

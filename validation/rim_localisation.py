@@ -34,7 +34,7 @@ kink's extra surface.
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/rim_localisation.py \\
+    OPENBLAS_NUM_THREADS=1 python validation/rim_localisation.py \\
         --resolution medium --emoduli 5 3 2.2 1.8 1.6 1.5 1.4
 """
 from __future__ import annotations

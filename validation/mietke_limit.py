@@ -33,12 +33,12 @@ preset's ``MeshSpec`` with these fields replaced, passed as ``spec=`` to
 
 Usage::
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/mietke_limit.py \\
+    OPENBLAS_NUM_THREADS=1 python validation/mietke_limit.py \\
         --radii 3.27 4.84 6.61 --emoduli 320 80 20 5 \\
         --variant coarse --variant coarse,length=16 --variant medium \\
         --variant fine,radii=4.84 --json /tmp/mietke.json
-    python benchmarks/mietke_limit.py --from-json /tmp/mietke.json
-    python benchmarks/mietke_limit.py --fem-table
+    python validation/mietke_limit.py --from-json /tmp/mietke.json
+    python validation/mietke_limit.py --fem-table
 
 Each run is single threaded (one NGSolve thread; set
 OPENBLAS_NUM_THREADS=1 before starting Python).

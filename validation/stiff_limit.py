@@ -20,7 +20,7 @@ that would explain the excess.
 
 Usage::
 
-    python benchmarks/stiff_limit.py lut_data/stores/HE-3D-NGS-26-medium-v2.h5 \\
+    python validation/stiff_limit.py lut_data/stores/HE-3D-NGS-26-medium-v2.h5 \\
         --reference HE-3D-FEM-22
 """
 from __future__ import annotations
