@@ -65,8 +65,8 @@ def test_convert_outputs(folder):
         assert {"dclab-hyperlut", "dclab-hyperlut-warnings"} <= set(logs)
         assert max(len(ln) for ln in logs["dclab-hyperlut"]) <= 100
         text = "\n".join(logs["dclab-hyperlut"])
-        # the default table: this package's square-channel table (#5)
-        assert '"identifier": "HE-3D-NGS-26"' in text
+        # the default table
+        assert f'"identifier": "{dh.default_lut()}"' in text
         assert '"temperature source": "temp feature"' in text
     violations, alerts, _ = check_dataset(out)
     assert violations == [] and alerts == []
