@@ -19,8 +19,8 @@ import time
 import tracemalloc
 import warnings
 
-import numpy as np
 from dclab.features.emodulus import get_emodulus as dclab_get_emodulus
+import numpy as np
 
 import dclab_hyperlut
 

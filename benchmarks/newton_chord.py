@@ -22,6 +22,8 @@ import time
 import numpy as np
 
 from dclab_hyperlut.solver import Scene, continuation
+
+
 def run(scene: Scene, emoduli, contraction: float):
     t0 = time.perf_counter()
     res = list(continuation(scene, emoduli, chord_contraction=contraction))

@@ -1,6 +1,5 @@
 """dclab-hyperlut convert: outputs, safety, bad input, interruption"""
 import hashlib
-import os
 import pathlib
 import shutil
 import signal
@@ -9,10 +8,10 @@ import sys
 import time
 
 import dclab
+from dclab.rtdc_dataset import check_dataset
 import h5py
 import numpy as np
 import pytest
-from dclab.rtdc_dataset import check_dataset
 
 import dclab_hyperlut as dh
 from dclab_hyperlut import cli

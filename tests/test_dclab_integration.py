@@ -1,9 +1,9 @@
 """dclab integration: registration, ds["emodulus"], dataset-level call"""
-import numpy as np
-import pytest
 import dclab
 from dclab.features import emodulus as demod
 from dclab.features.emodulus import load as dload
+import numpy as np
+import pytest
 
 import dclab_hyperlut as dh
 

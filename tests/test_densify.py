@@ -7,7 +7,6 @@ import pytest
 from dclab_hyperlut.solver.tables.densify import densify
 
 
-
 def power_runs(radii, emoduli):
     """Runs of D = 0.01 (r/5)^3 E^-2, area = pi r^2 (1 + D)"""
     r, e = (a.ravel() for a in np.meshgrid(radii, emoduli))
@@ -65,6 +64,7 @@ def test_reference_runs_from_a_sparse_sampling():
     than 3 % off (measured 0.23 % and 6.6 %,
     ``validation/table_densify.py``)"""
     from dclab.features.emodulus import load_lut
+
     from dclab_hyperlut.solver.tables.reference_runs import (
         GRIDS, all_reference_runs, lookup_error, subsample)
     lut, _ = load_lut("HE-2D-FEM-22")

@@ -1,9 +1,9 @@
 """get_emodulus against dclab's get_emodulus (live oracle)"""
 import warnings
 
+from dclab.features import emodulus as demod
 import numpy as np
 import pytest
-from dclab.features import emodulus as demod
 
 import dclab_hyperlut as dh
 from dclab_hyperlut import pxcorr

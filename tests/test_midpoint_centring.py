@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from dclab_hyperlut.solver.core.topology import TET_EDGES
-from dclab_hyperlut.solver.square.remesh.midpoint_centring import (_p2_edge,
-                                                     centre_midpoints,
-                                                     edge_offsets)
+from dclab_hyperlut.solver.square.remesh.midpoint_centring import (
+    _p2_edge, centre_midpoints, edge_offsets)
 
 
 def _cube_tets():

@@ -1,7 +1,7 @@
 """Pixelation correction against dclab (live oracle) and its test values"""
+from dclab.features.emodulus import pxcorr as dpx
 import numpy as np
 import pytest
-from dclab.features.emodulus import pxcorr as dpx
 
 from dclab_hyperlut import pxcorr
 
@@ -56,6 +56,7 @@ def test_tabulated_correction_of_the_lookup(lut_id):
     against the exact correction over the table's support, for channels
     of 15-40 um and pixels of 0.2-0.7 um: below 2e-8 in deformation"""
     import functools
+
     import dclab_hyperlut as dh
     from dclab_hyperlut import lookup, scale
     table = dh.load_table(lut_id)

@@ -6,7 +6,8 @@ import pytest
 
 ng = pytest.importorskip("ngsolve")
 
-from dclab_hyperlut.solver.core.solid_law import SOLID_LAWS, elastic_stress  # noqa: E402
+from dclab_hyperlut.solver.core.solid_law import SOLID_LAWS  # noqa: E402
+from dclab_hyperlut.solver.core.solid_law import elastic_stress
 
 MU = 1.7
 

@@ -13,10 +13,10 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut import cli  # noqa: E402
-from dclab_hyperlut.solver.core import geometry
-from dclab_hyperlut.solver.core import newton  # noqa: E402
 from dclab_hyperlut.solver import Fluid, Scene, simulate  # noqa: E402
 from dclab_hyperlut.solver.core import continuation as solver_run  # noqa: E402
+from dclab_hyperlut.solver.core import geometry
+from dclab_hyperlut.solver.core import newton  # noqa: E402
 from dclab_hyperlut.solver.cylinder.model import AxisymmetricFSI  # noqa: E402
 
 NEWTONIAN = Fluid("newtonian", viscosity=6.0)
@@ -118,7 +118,6 @@ def test_chord_steps_keep_the_steady_state():
     """Steps with an earlier Jacobian (newton.chord_steps) reach
     Newton's state from the same start with fewer Jacobians (r = 6 um,
     from 5 kPa to 3.5 and to 2.5 kPa)"""
-    from dclab_hyperlut.solver.core import steady_fsi as steady
     model = continued_model(Scene(radius=6.0, resolution="coarse"),
                             [200, 20, 5])
     start = model.gf.vec.FV().NumPy().copy()
@@ -239,7 +238,9 @@ def test_edge_shape_function_at_the_midpoint():
     """The constant fluid_remesh relies on: NGSolve's quadratic edge
     function at the edge's midpoint"""
     from netgen.geom2d import unit_square
-    from dclab_hyperlut.solver.cylinder.remesh_fluid import EDGE_SHAPE_AT_MIDPOINT
+
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import (
+        EDGE_SHAPE_AT_MIDPOINT)
     mesh = ng.Mesh(unit_square.GenerateMesh(maxh=0.5))
     space = ng.H1(mesh, order=2)
     for edge in list(mesh.edges)[:5]:
@@ -254,7 +255,8 @@ def test_edge_shape_function_at_the_midpoint():
 
 def test_edge_turns_of_the_sphere():
     """Each edge of the undeformed sphere turns by its length / r"""
-    from dclab_hyperlut.solver.cylinder.remesh_fluid import CellTopology, edge_turns
+    from dclab_hyperlut.solver.cylinder.remesh_fluid import (CellTopology,
+                                                             edge_turns)
     model = AxisymmetricFSI(Scene(radius=5.0, resolution="coarse"))
     turns = edge_turns(model)
     topo = CellTopology(model.mesh)
@@ -467,7 +469,6 @@ def test_continuation_refuses_a_bad_chord_contraction(contraction):
 def test_chord_contraction_holds_only_while_the_continuation_computes():
     """The setting is the continuation's (recorded in its results), not
     the process's: restored while it waits at a yield and after it"""
-    from dclab_hyperlut.solver.core import steady_fsi as steady
     before = newton.CHORD_CONTRACTION
     runs = solver_run.continuation(Scene(radius=4.0, resolution="coarse"),
                                    [20.0, 10.0], chord_contraction=0.25)
@@ -556,6 +557,7 @@ def test_smallest_softest_corner():
     give E = 0.3796 kPa at that D (-0.7 %).
     """
     from dclab.features.emodulus.load import load_lut
+
     from dclab_hyperlut.solver import continuation
     scene = Scene(radius=3.09, resolution="coarse")
     # two continuations, as validation/corners.py: straight to 0.377 kPa
@@ -593,6 +595,7 @@ def test_largest_corners():
     fresh install, see below).
     """
     from dclab.features.emodulus import load_lut
+
     from dclab_hyperlut import get_emodulus
     scene = Scene(radius=9.61, resolution="coarse")
     # two continuations: the soft corner's reach depends on the path (with

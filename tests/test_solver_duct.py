@@ -13,8 +13,8 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut.solver import Fluid, Scene  # noqa: E402
-from dclab_hyperlut.solver.square import duct_flow as duct  # noqa: E402
 from dclab_hyperlut.solver.core.steady_fsi import flow_units
+from dclab_hyperlut.solver.square import duct_flow as duct  # noqa: E402
 
 NEWTONIAN = Fluid("newtonian", viscosity=15.0)
 

@@ -9,14 +9,13 @@ import pytest
 ng = pytest.importorskip("ngsolve")
 
 from dclab_hyperlut import cli  # noqa: E402
-from dclab_hyperlut.solver.square import inflow
-from dclab_hyperlut.solver.square import rigid_speed
-from dclab_hyperlut.solver.square import spaces
 from dclab_hyperlut.solver import Fluid, Scene  # noqa: E402
 from dclab_hyperlut.solver.square import duct_flow as duct  # noqa: E402
+from dclab_hyperlut.solver.square import inflow
 from dclab_hyperlut.solver.square import model as square  # noqa: E402
-from dclab_hyperlut.solver.square.mesh import (MeshSpec3D,  # noqa: E402
-                                          square_mesh)
+from dclab_hyperlut.solver.square import rigid_speed, spaces
+from dclab_hyperlut.solver.square.mesh import MeshSpec3D  # noqa: E402
+from dclab_hyperlut.solver.square.mesh import square_mesh
 
 NEWTONIAN = Fluid("newtonian", viscosity=15.0)
 
@@ -213,9 +212,9 @@ def test_wall_slip_keeps_the_fluid_mesh_valid(seed_square, monkeypatch):
     cell's dragged surface, the mesh is less distorted than one held at
     the wall, the state (a different discretisation of the same problem)
     close to it"""
+    from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.remesh.cell_topology import (
         vertex_positions)
-    from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     monkeypatch.setattr(square, "WALL_SLIP", not model.slides)
@@ -312,11 +311,10 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     cell's state carried over up to the curves' interpolation error, the
     re-solved D that of the exact transfer"""
     from dclab_hyperlut.solver.square.remesh.cell_topology import (
-        CellTopology3D)
-    from dclab_hyperlut.solver.square.remesh.cell_topology import (
-        cell_nodal_values)
+        CellTopology3D, cell_nodal_values)
+    from dclab_hyperlut.solver.square.remesh.midpoint_centring import (
+        edge_offsets)
     from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
-    from dclab_hyperlut.solver.square.remesh.midpoint_centring import edge_offsets
     from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     exact = remesh_fluid(model, centre=False)
@@ -352,8 +350,8 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
 def test_square_continuation_remeshes(monkeypatch, seed_square):
     """The continuation remeshes the square channel's fluid (forced at
     the first step here) and ends at the same state as without"""
-    from dclab_hyperlut.solver.core import continuation as solver_run
     from dclab_hyperlut.solver import simulate
+    from dclab_hyperlut.solver.core import continuation as solver_run
     monkeypatch.setattr(solver_run, "REMESH_JACOBIAN", 0.999)
     monkeypatch.setattr(solver_run, "MAX_REMESH", 1)
     _, _, soft = seed_square

@@ -1,9 +1,9 @@
 """Table model: HDF5 round trip, dclab text format, malformed files"""
 import json
 
+from dclab.features.emodulus import load as dload
 import numpy as np
 import pytest
-from dclab.features.emodulus import load as dload
 
 import dclab_hyperlut as dh
 from dclab_hyperlut.table import LookupTable

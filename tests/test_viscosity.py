@@ -1,9 +1,9 @@
 """Viscosity models against dclab (live oracle) and published values"""
 import warnings
 
+from dclab.features.emodulus import viscosity as dvis
 import numpy as np
 import pytest
-from dclab.features.emodulus import viscosity as dvis
 
 from dclab_hyperlut import viscosity as vis
 from dclab_hyperlut.errors import TemperatureOutOfRangeWarning

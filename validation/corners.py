@@ -26,6 +26,7 @@ import numpy as np
 
 from dclab_hyperlut import get_emodulus
 from dclab_hyperlut.solver import Scene, continuation
+
 #: Per geometry, its reference table and (radius [um], moduli of the
 #: continuation [kPa]; the last is the corner). The square channel's:
 #: HE-3D-FEM-22's smallest radius (about 3.09 um: its smallest record,

@@ -40,7 +40,6 @@ Usage::
 from __future__ import annotations
 
 import numpy as np
-
 from rim_stretch import first_mesh_states, material_points
 
 #: Polar angles of the outline's material points [degrees]

@@ -120,8 +120,9 @@ def first_mesh_states(description: str, emoduli: list[float],
     ends it.
     """
     import dataclasses
-    from dclab_hyperlut.solver.square.mesh import MeshSpec3D
+
     from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.square.mesh import MeshSpec3D
     from dclab_hyperlut.solver.square.model import SquareFSI
     ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--resolution", default="coarse")

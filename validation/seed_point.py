@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 from dclab.features.emodulus import get_emodulus, load_lut
+import numpy as np
 
 from dclab_hyperlut.solver.tables.reference_runs import GRIDS, reference_run
 

@@ -28,9 +28,10 @@ SEED_RADIUS = 7.82  # [um]
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square.remesh import remesh_fluid as fluid_remesh3d
     from dclab_hyperlut.solver.core.continuation import continuation
     from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.square.remesh import (
+        remesh_fluid as fluid_remesh3d)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", default="medium")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)

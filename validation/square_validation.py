@@ -31,12 +31,13 @@ import dataclasses
 import time
 
 import dclab_hyperlut as dh
-from dclab_hyperlut.solver.square import mesh
-from dclab_hyperlut.solver.square import rigid_speed
-from dclab_hyperlut.solver.square import shape
 from dclab_hyperlut.solver import Fluid, Scene
 from dclab_hyperlut.solver.square import duct_flow as duct
+from dclab_hyperlut.solver.square import mesh
 from dclab_hyperlut.solver.square import model as square
+from dclab_hyperlut.solver.square import rigid_speed, shape
+
+
 def rigid(resolutions: list[str], radii: list[float]) -> None:
     print("| r [um] | Faxen U/w_max | preset | domain | U/w_max | dofs | s |")
     print("|---|---|---|---|---|---|---|")

@@ -36,12 +36,12 @@ def worst_point(model) -> tuple[float, np.ndarray]:
 def plane_lines(model) -> list[np.ndarray]:
     """Edges (current positions, P2) of the mirror plane z = 0's triangles"""
     import ngsolve as ng
-    from dclab_hyperlut.solver.square import shape
-    from dclab_hyperlut.solver.core.topology import TRIG_VERTICES as _TRIG_VERTICES
+
+    from dclab_hyperlut.solver.core.topology import TRIG_VERTICES
     t = np.linspace(0.0, 1.0, 9)
     rule = []
     for i, j in ((0, 1), (1, 2), (2, 0)):
-        a, b = np.array(_TRIG_VERTICES[i]), np.array(_TRIG_VERTICES[j])
+        a, b = np.array(TRIG_VERTICES[i]), np.array(TRIG_VERTICES[j])
         rule += [tuple((1 - s) * a + s * b) for s in t]
     ir = ng.IntegrationRule(rule, [1.0] * len(rule))
     mp = model.mesh.MapToAllElements(ir, ng.BND)
@@ -52,9 +52,9 @@ def plane_lines(model) -> list[np.ndarray]:
 
 
 def run(resolution: str, emoduli: list[float], slip: bool):
+    from dclab_hyperlut.solver.core.scene import Scene
     from dclab_hyperlut.solver.square import model as square
     from dclab_hyperlut.solver.square import shape
-    from dclab_hyperlut.solver.core.scene import Scene
     square.WALL_SLIP = slip
     model = square.SquareFSI(Scene(geometry="square", resolution=resolution,
                                    emodulus=emoduli[0]))

@@ -28,9 +28,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from table_ratio import modulus
 
 from dclab_hyperlut.solver.campaign.store import read_runs
-from table_ratio import modulus
 
 
 def main() -> None:

@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 from dclab.features.emodulus import load_lut
+import numpy as np
 
 from dclab_hyperlut.solver.tables.densify import densify
-from dclab_hyperlut.solver.tables.reference_runs import (
-    GRIDS, all_reference_runs, lookup_error, subsample)
+from dclab_hyperlut.solver.tables.reference_runs import (GRIDS,
+                                                         all_reference_runs,
+                                                         lookup_error,
+                                                         subsample)
 
 BANDS = ((5e-4, 2e-3), (2e-3, 5e-3), (5e-3, 0.02), (0.02, 0.2))
 

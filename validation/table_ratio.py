@@ -75,6 +75,7 @@ def figure(lut_a: str, lut_b: str, aa, dd, ratio, output: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from dclab_hyperlut.plot import DEFAULT_LEVELS, isoelastics
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.6))
     for lut, style in ((lut_a, "-"), (lut_b, "--")):

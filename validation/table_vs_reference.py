@@ -21,8 +21,8 @@ from __future__ import annotations
 import argparse
 import warnings
 
-import numpy as np
 from dclab.features.emodulus import get_emodulus, load_lut
+import numpy as np
 
 from dclab_hyperlut.table import LookupTable
 

@@ -16,6 +16,8 @@ import argparse
 
 from dclab_hyperlut.solver import Scene, simulate
 from dclab_hyperlut.solver.core import continuation as solver_run
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--emodulus", type=float, nargs="+", default=[2, 1.5])

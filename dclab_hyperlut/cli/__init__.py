@@ -10,9 +10,9 @@ import argparse
 import os
 import sys
 
-from .._version import __version__
 from . import (task_build_table, task_campaign, task_convert, task_example,
                task_luts, task_plot, task_simulate)
+from .._version import __version__
 
 #: Commands in the order of ``--help``
 TASKS = [task_convert, task_plot, task_luts, task_example, task_simulate,

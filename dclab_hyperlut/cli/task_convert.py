@@ -5,8 +5,8 @@ import argparse
 import sys
 
 from ..convert import convert
-from ..errors import describe_error
 from ..dataset import DEFAULT_VISC_MODEL
+from ..errors import describe_error
 
 EPILOG = """\
 Settings come from each file's metadata (channel width, flow rate, pixel

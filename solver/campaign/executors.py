@@ -17,8 +17,6 @@ import signal
 import sys
 from typing import Callable, Iterator
 
-
-
 #: Environment of the local worker processes: one thread each
 SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                    "MKL_NUM_THREADS": "1"}

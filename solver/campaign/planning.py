@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 import os
 from typing import Mapping, Sequence
+
 import numpy as np
+
 from ..core.scene import Scene
 from .store import family_key, read_runs, run_key, scene_from_dict
-
-
 
 #: Young's moduli [kPa] of every radius, or radius [µm] -> its moduli
 Moduli = Sequence[float] | Mapping[float, Sequence[float]]

@@ -71,14 +71,13 @@ import time
 from typing import Callable, Sequence
 import uuid
 
-
 from ..core.continuation import SOFTEST_REASON, checked_min_step
-from ..core.scene import Scene
 from ..core.newton import checked_chord_contraction
-from .store import append_runs, read_runs, run_key
+from ..core.scene import Scene
 from .executors import SINGLE_THREADED, environment, make_executor
 from .planning import Moduli, plan_tasks
 from .shards import Shards, shard_dir
+from .store import append_runs, read_runs, run_key
 from .tasks import RadiusTask, Runner, solve_radius
 
 

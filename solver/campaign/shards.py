@@ -8,7 +8,6 @@ import os
 import pathlib
 
 
-
 def shard_dir(store_path: str | os.PathLike) -> pathlib.Path:
     """Folder of the shards of a store's running tasks"""
     path = pathlib.Path(store_path)

@@ -8,11 +8,10 @@ import os
 import pathlib
 import traceback
 from typing import Callable, Iterable, Sequence
+
 from ..core.scene import Scene
-from .store import run_record
 from .executors import SINGLE_THREADED
-
-
+from .store import run_record
 
 #: A runner: (scene, moduli [kPa]) -> one RunResult per modulus, from
 #: stiff to soft (:func:`dclab_hyperlut.solver.core.continuation.continuation`)

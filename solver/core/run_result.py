@@ -49,5 +49,6 @@ class RunResult:
 def solver_versions() -> dict:
     """Versions of this package and of NGSolve, as each run records them"""
     import ngsolve
+
     from ..._version import __version__
     return {"dclab-hyperlut": __version__, "ngsolve": ngsolve.__version__}

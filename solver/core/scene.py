@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
-from ...table import Fluid as TableFluid, Geometry
+from ...table import Fluid as TableFluid
+from ...table import Geometry
 from .solid_law import SOLID_LAWS, SolidLaw
 
 #: Equivalent-cylinder factor: radius = 1.094 W/2 (same hydraulic

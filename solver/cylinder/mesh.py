@@ -7,8 +7,8 @@ no geometric deformation (D below 1e-8).
 """
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
+import logging
 
 import numpy as np
 

@@ -28,10 +28,10 @@ from __future__ import annotations
 import logging
 
 from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
-from .mesh import MeshSpec, axisymmetric_mesh
 from ..core.scene import Scene
 from ..core.solid_law import elastic_stress
 from ..core.steady_fsi import SteadyFSI, flow_units
+from .mesh import MeshSpec, axisymmetric_mesh
 
 #: Mesh motion of the fluid: "harmonic" or "barrier"
 EXTENSION = "barrier"

@@ -40,8 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.topology import (cell_elements, chain_ends, edge_links,
-                             walk_chain)
+from ..core.topology import cell_elements, chain_ends, edge_links, walk_chain
 
 #: Value of NGSolve's quadratic H1 edge shape function at the edge's
 #: midpoint (hierarchical basis; measured, see tests)
@@ -285,9 +284,8 @@ def merged_mesh(cell: NewCell, fluid):
     mesh
         Vertex ``i`` of the mesh is ``cell.points[i]``
     """
+    from netgen.meshing import Element1D, Element2D, Mesh, MeshPoint, Pnt
     import ngsolve as ng
-    from netgen.meshing import (Element1D, Element2D, Mesh, MeshPoint,
-                                Pnt)
     ngm = Mesh(dim=2)
     ids = [ngm.Add(MeshPoint(Pnt(float(z), float(r), 0)))
            for z, r in cell.points]
@@ -413,6 +411,7 @@ def remesh_fluid(model):
         re-solved around the fixed shape (not yet the coupled problem)
     """
     import ngsolve as ng
+
     from .model import AxisymmetricFSI
     from .remesh_whole import transfer_flow
     topo = CellTopology(model.mesh)

@@ -284,6 +284,7 @@ def remesh(model):
         reset (Newton restarts from the current shape)
     """
     import ngsolve as ng
+
     from .model import AxisymmetricFSI
     t = np.linspace(0, 1, CONTOUR_SAMPLES)
     contour = deformed_contour(model, t)

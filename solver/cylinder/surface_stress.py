@@ -63,8 +63,9 @@ def surface_stresses(model, points: int = STRESS_POINTS) -> SurfaceStresses:
         Surface pressure and shear stress at the points
     """
     import ngsolve as ng
+
     from .remesh_whole import (deformed_contour, evaluate, first_accepted,
-                         interface_reference_points)
+                               interface_reference_points)
     t = np.linspace(0, 1, points)
     ref = interface_reference_points(model, t)
     cur = deformed_contour(model, t)

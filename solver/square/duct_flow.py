@@ -154,8 +154,8 @@ def section_mesh(width: float, h_rel: float = SECTION_MESH_SIZE):
 
     Boundaries: "wall" (y = W/2), "mirror" (z = 0 and z = y).
     """
-    import ngsolve as ng
     from netgen.geom2d import SplineGeometry
+    import ngsolve as ng
     a = width / 2
     geo = SplineGeometry()
     p0, p1, p2 = (geo.AppendPoint(*p) for p in [(0, 0), (a, 0), (a, a)])

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from typing import Callable
 
+from . import model as square_model
 from ..core.observables import ShapeObservables, StressPeaks
 from ..core.scene import Scene
-from . import model as square_model
 from .model import SquareFSI
 from .remesh import remesh_fluid as fluid_remeshing
 from .shape import measure

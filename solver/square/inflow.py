@@ -6,9 +6,8 @@ flow rate. Internal units as in the solver: µm, ms, Pa.
 from __future__ import annotations
 
 import numpy as np
+
 from .duct_flow import DevelopedFlow
-
-
 
 #: Grid points per half width of the sampled inflow profile
 INFLOW_SAMPLES = 256

@@ -138,8 +138,8 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
     mesh
         Curved to ``spec.order``
     """
-    import ngsolve as ng
     from netgen import meshing, occ
+    import ngsolve as ng
     a, r, L = spec.half_width, spec.cell_radius, spec.half_length
     if domain not in MULTIPLICITY:
         raise ValueError(f"Unknown domain {domain!r} (eighth or quarter)!")

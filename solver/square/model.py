@@ -10,14 +10,13 @@ from __future__ import annotations
 import logging
 import shutil
 
-
-from .duct_flow import developed_flow
-from .mesh import MULTIPLICITY, Domain, MeshSpec3D, square_mesh
 from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
 from ..core.scene import Scene
 from ..core.solid_law import elastic_stress
 from ..core.steady_fsi import SteadyFSI, flow_units
+from .duct_flow import developed_flow
 from .inflow import set_inflow
+from .mesh import MULTIPLICITY, Domain, MeshSpec3D, square_mesh
 from .spaces import mirror_penalty, pressure_freedofs, wall_slide_space
 
 logger = logging.getLogger(__name__)

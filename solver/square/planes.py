@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import math
+
 import numpy as np
-
-
 
 #: Tolerance of "on a plane" relative to the channel's half width
 PLANE_TOL = 1e-7

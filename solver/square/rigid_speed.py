@@ -7,15 +7,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import time
-from .duct_flow import developed_flow
-from .mesh import MULTIPLICITY, Domain, MeshSpec3D, square_mesh
-from ..core.scene import Scene
+
 from ..core.linear_algebra import sparse_inverse
+from ..core.scene import Scene
 from ..core.steady_fsi import flow_units
+from .duct_flow import developed_flow
 from .inflow import set_inflow
+from .mesh import MULTIPLICITY, Domain, MeshSpec3D, square_mesh
 from .model import INVERSES
 from .spaces import mirror_penalty, pressure_freedofs, velocity_space
-
 
 
 @dataclass

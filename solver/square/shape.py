@@ -6,12 +6,13 @@ through the plane z = 0; the diagonal section gives the rotational volume.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import numpy as np
-from ..core.observables import ShapeObservables, shape_observables
-from .model import SquareFSI
-from ..core.topology import TRIG_VERTICES, chain_ends, edge_links, walk_chain
-from .planes import on_plane
 
+import numpy as np
+
+from ..core.observables import ShapeObservables, shape_observables
+from ..core.topology import TRIG_VERTICES, chain_ends, edge_links, walk_chain
+from .model import SquareFSI
+from .planes import on_plane
 
 
 @dataclass

@@ -8,9 +8,8 @@ normal to, is a penalty ``MIRROR_PENALTY eta / h (u.n)(v.n)``.
 from __future__ import annotations
 
 import numpy as np
+
 from .mesh import MIRROR_NORMALS
-
-
 
 #: Penalty of the diagonal mirror, relative to eta / h (or mu / h for
 #: the displacement). The penalty is not consistent: the mirror leaks

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
+
 from ..core.observables import StressPeaks
 from .model import SquareFSI
-
-
 
 #: Offsets of the stress evaluation points into the fluid, relative to
 #: the cell radius (a point near the curved boundary may fall in the

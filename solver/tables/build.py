@@ -37,13 +37,15 @@ import numpy as np
 import pandas as pd
 
 from ..._version import __version__
-from ...table import Fluid as TableFluid, LookupTable
+from ...table import Fluid as TableFluid
+from ...table import LookupTable
 from ...viscosity import PowerLaw
-from .cleaning import CleaningReport, clean_runs
-from .densify import FACTOR as DENSIFY_FACTOR, densify as densify_records
-from .hull_complement import complement_edges
-from ..core.scene import Fluid, Scene
 from ..campaign.store import family_key, read_runs, scene_from_dict
+from ..core.scene import Fluid, Scene
+from .cleaning import CleaningReport, clean_runs
+from .densify import FACTOR as DENSIFY_FACTOR
+from .densify import densify as densify_records
+from .hull_complement import complement_edges
 
 #: Columns of the table's records
 RECORD_COLUMNS = ("area_um", "deform", "emodulus", "volume", "inert_ratio",

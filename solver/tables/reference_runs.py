@@ -32,10 +32,10 @@ from __future__ import annotations
 import argparse
 import math
 
+from dclab.features.emodulus import load_lut
 import numpy as np
 import pandas as pd
 from scipy.interpolate import LinearNDInterpolator
-from dclab.features.emodulus import load_lut
 
 from dclab_hyperlut.solver.campaign.store import read_runs
 

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from ...core.topology import TET_EDGES, cell_elements
-from ...core.topology import TET_VERTICES
 
+from ...core.topology import TET_EDGES, TET_VERTICES, cell_elements
 
 
 class CellTopology3D:

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+
 from ..planes import MIRROR_FRAMES, PLANE_TOL
 from .cell_topology import CellTopology3D
 from .mirror_mesh import (boundary_loop, min_angle, mirror_mesh, oriented,
                           split_triangles, with_axis_points)
-
-
 
 #: Outward normals of the fluid's flat outer faces
 _OUTER = {"inlet": (-1.0, 0.0, 0.0), "outlet": (1.0, 0.0, 0.0),

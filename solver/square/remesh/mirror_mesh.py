@@ -8,7 +8,9 @@ points the second plane adds split the first plane's triangles there.
 from __future__ import annotations
 
 import logging
+
 import numpy as np
+
 from ...core.topology import edge_links, walk_loop
 from ..planes import PLANE_TOL
 

@@ -115,6 +115,7 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
         sizes, the mirror planes' triangle quality and the timings
     """
     import ngsolve as ng
+
     from ..model import SquareFSI
     if model.domain != "eighth":
         raise NotImplementedError("fluid remeshing of the eighth channel "

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import logging
+
 import numpy as np
+
 from .fluid_surface import FluidSurface
 from .volume_mesh import edge_shape_at_midpoint, edge_table
 
@@ -142,6 +144,7 @@ def extend_into_fluid(model) -> None:
     ``d . n = 0`` by the model's penalty.
     """
     import ngsolve as ng
+
     from ...core.linear_algebra import sparse_inverse
     from ..mesh import MIRROR_NORMALS
     from ..spaces import MIRROR_PENALTY

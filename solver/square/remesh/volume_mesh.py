@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+
 from ..planes import MIRROR_FRAMES
 from .cell_topology import CellTopology3D
 from .fluid_surface import FluidSurface
 from .mirror_mesh import GRADING, oriented
-
-
-
-
 
 #: Vertex order of netgen's surface elements from a triangle whose
 #: right-hand normal points out of the fluid
@@ -71,8 +68,8 @@ def merged_mesh(topo: CellTopology3D, surface: FluidSurface,
     """One straight-sided NGSolve mesh of the cell's old tetrahedra and the
     fluid's new ones; its first vertices are the cell's, in their old
     order (vertex ``i`` is ``surface.points[i]``)"""
-    import ngsolve as ng
     from netgen.meshing import Element2D, Element3D, Mesh, MeshPoint, Pnt
+    import ngsolve as ng
     ngm = Mesh(dim=3)
     ids = [ngm.Add(MeshPoint(Pnt(*map(float, p)))) for p in fluid_points]
     fluid_idx = ngm.AddRegion("fluid", dim=3)
