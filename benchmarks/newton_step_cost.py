@@ -1,5 +1,5 @@
 """Where one Newton step's time goes in the square channel: assembly,
-factorisation, residual, back substitution (docs/square.md, "Cost")
+factorisation, residual, back substitution (docs/solver-cost.md)
 
 Builds the model of one square-channel scene (undeformed cell, E = 30
 kPa) and times,

@@ -1,4 +1,4 @@
-"""Speed against accuracy of the mesh presets (docs/solver.md)
+"""Speed against accuracy of the mesh presets (docs/solver-cost.md)
 
 For each scene: degrees of freedom, seconds per point (the whole
 continuation from the rigid start, one thread), D at each preset, the

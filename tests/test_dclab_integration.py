@@ -218,7 +218,7 @@ def test_regenerated_table_in_dclab_against_he_2d_fem_22():
 @pytest.mark.skipif("HE-3D-NGS-26" not in dh.catalog.lut_data_files(),
                     reason="the regenerated square-channel table is not built")
 def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
-    """dclab's own lookup with our regenerated HE-3D-NGS-26 (#5)
+    """dclab's own lookup with our regenerated HE-3D-NGS-26
 
     Independent reference: the records of dclab's HE-3D-FEM-22 (COMSOL,
     same scene), looked up in ours by dclab in the reference conditions,

@@ -90,7 +90,7 @@ def test_parity_random_scenarios(lut_id):
         rel_all.append(np.abs(ours[both] / ref[both] - 1))
     rel = np.concatenate(rel_all)
     assert rel.size > 40000
-    # issue #2: |E/E_dclab - 1| <= 1e-3 for at least 99.9 % of the events
+    # |E/E_dclab - 1| <= 1e-3 for at least 99.9 % of the events
     assert np.mean(rel <= 1e-3) >= 0.999
     # measured: medians 1.3e-6 (HE-3D) to 3.6e-6 (LE-2D)
     assert np.median(rel) < 1e-5

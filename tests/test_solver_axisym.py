@@ -168,7 +168,7 @@ def test_one_remeshing_keeps_the_solution():
     after = geometry.measure(new)
     assert new.min_jacobian() > 0.95  # the fresh mesh
     # measured: D -0.25 %, area -1e-4, volume +1e-5, speed +1.1e-4 (the
-    # transfer error of the reference map, docs/solver.md)
+    # transfer error of the reference map, docs/solver-continuation.md)
     assert after.deform == pytest.approx(before.deform, rel=5e-3)
     assert after.area_um == pytest.approx(before.area_um, rel=3e-4)
     assert after.volume == pytest.approx(before.volume, rel=3e-4)
@@ -186,7 +186,7 @@ def test_fluid_remeshing_carries_the_cell_exactly():
     for _ in range(2):
         new = remesh_fluid(model)
         rep = new.newton(maxit=20)
-        # measured (session 10) on 8 fluid meshes: netgen's mesh changes
+        # measured on 8 fluid meshes: netgen's mesh changes
         # with the state at the 1e-10 level (Newton with and without
         # chord steps), and with it the fluid's discretisation: D -1.5e-5
         # to -2.3e-4 (the scattered reference map of the full remeshing:
@@ -225,7 +225,7 @@ def test_flow_solve_from_stokes_reaches_the_same_flow_in_fewer_steps(
     stokes = new.solve_flow()
     u_stokes = new.gf.vec.FV().NumPy()[:nu]
     assert carried.converged and stokes.converged
-    # measured: 10 and 5 steps (session 12)
+    # measured: 10 and 5 steps
     assert stokes.iterations < carried.iterations
     scale = np.max(np.abs(u_carried))
     assert np.max(np.abs(u_stokes - u_carried)) < 1e-8 * scale
@@ -526,7 +526,7 @@ def test_seed_point_against_the_reference_run():
     its radius 124 (7.818 um) at 1.007 and 0.977 kPa, interpolated in
     log-log (validation/reference_runs.py finds them; D = 0.0696).
     Measured: coarse 0.0692 (-0.6 %), fine 0.0690; the paper's 0.071
-    is 1.9 % above the reference's run (docs/solver.md)"""
+    is 1.9 % above the reference's run (docs/validation-cylinder.md)"""
     from dclab.features.emodulus import load_lut
     lut, _ = load_lut("HE-2D-FEM-22")
     ends = []
@@ -553,7 +553,7 @@ def test_smallest_softest_corner():
     isoelastics (dclab's interpolant is 9 % off there, at the edge of its
     triangulation)
 
-    Measured: D = 0.0737 at A = 28.24 um^2 (session 13); the records
+    Measured: D = 0.0737 at A = 28.24 um^2; the records
     give E = 0.3796 kPa at that D (-0.7 %).
     """
     from dclab.features.emodulus.load import load_lut
@@ -590,20 +590,17 @@ def test_largest_corners():
     1.035 kPa: E / E_ref 0.9938 and 0.9933), the reference's own run of
     this radius at 0.992 kPa, its softest (record at 335.20 um^2, D
     0.1076; measured: D -0.4 %, area +0.02 %), and the sphere's volume.
-    0.951 kPa lies beyond the reference's runs of this radius (measured in
-    session 13: D 0.1128 at 337.8 um^2; not reached on session 18's
-    fresh install, see below).
+    0.951 kPa, beyond the reference's runs of this radius, is
+    :func:`test_largest_corner_beyond_the_reference`.
     """
     from dclab.features.emodulus import load_lut
 
     from dclab_hyperlut import get_emodulus
     scene = Scene(radius=9.61, resolution="coarse")
     # two continuations: the soft corner's reach depends on the path (with
-    # 23.75 kPa on the same path it stalled at 1.244 kPa, docs/solver.md)
+    # 23.75 kPa on the same path it stalled at 1.244 kPa,
+    # docs/validation-cylinder.md)
     stiff, = solver_run.continuation(scene, [23.75])
-    # 0.951 kPa, beyond the reference's runs of this radius, converged in
-    # session 13-17 and stalls at 0.961 kPa on session 18's fresh install
-    # (the same with session 17's solver code): not asserted any more
     moduli = [1.129, 1.035, 0.992]
     res = list(solver_run.continuation(scene, moduli))
     volume = 4 / 3 * np.pi * 9.61**3
@@ -623,6 +620,20 @@ def test_largest_corners():
     iso = lut[lut[:, 2] == 0.992]
     rec = iso[np.argmax(iso[:, 0])]  # the largest cell on it: this radius
     assert rec[0] == pytest.approx(last_ref.area_um, abs=0.3)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="not reproducible: on a fresh install the "
+                   "continuation of r = 9.61 um (coarse) stalls at 0.961 "
+                   "kPa, where other installs reached 0.951 kPa "
+                   "(D 0.1128 at 337.8 um^2)", strict=False)
+def test_largest_corner_beyond_the_reference():
+    """The largest cell at the sampling's 0.951 kPa, beyond the
+    reference's runs of this radius: converged, its volume the sphere's"""
+    scene = Scene(radius=9.61, resolution="coarse")
+    *_, last = solver_run.continuation(scene, [1.129, 1.035, 0.992, 0.951])
+    assert last.converged, last.reason
+    assert last.volume == pytest.approx(4 / 3 * np.pi * 9.61**3, rel=1e-3)
     assert last_ref.deform == pytest.approx(rec[1], rel=0.015)
 
 

@@ -120,7 +120,7 @@ def test_stiff_limit_deformation_falls_as_one_over_e_squared():
     """D is quadratic in a small shape perturbation, which is linear in
     1/E for a stiff cell: D E^2 tends to a constant, with no offset in D
     (HE-3D-FEM-22 carries one of about 2e-4: validation/stiff_limit.py,
-    docs/square.md)"""
+    docs/solver-cost.md)"""
     from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.shape import measure
     model = SquareFSI(Scene(geometry="square", radius=6.0, emodulus=1000.0,
@@ -160,7 +160,7 @@ def test_residual_floor_keeps_the_state(seed_square):
     stiff start's residual, MKL Pardiso or the first solver available)
     gives the state of a strict solve (UMFPACK, 1e-11 of the step's own
     residual) to 1e-4 in D (measured at r = 9 um, coarse, 500 -> 10 kPa:
-    3e-5 at most, docs/square.md)"""
+    3e-5 at most, docs/solver-cost.md)"""
     from dclab_hyperlut.solver.square.shape import measure
     model, _, _ = seed_square
     before = model.gf.vec.FV().NumPy().copy()
@@ -297,7 +297,7 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     print("D after / before", after.deform / soft.shape.deform,
           "Newton", rep.iterations)
     # measured -1.9 % (coarse): the fluid's new discretisation, within
-    # the coarse preset's own error (5-10 % in D at 5 kPa, docs/square.md)
+    # the coarse preset's own error (5-10 % in D at 5 kPa, docs/solver-cost.md)
     assert after.deform == pytest.approx(soft.shape.deform, rel=0.02)
     assert after.volume == pytest.approx(soft.shape.volume, rel=1e-6)
     # the old model is left as it was

@@ -1,4 +1,4 @@
-"""Regenerated runs against a reference table (docs/solver.md)
+"""Regenerated runs against a reference table (docs/validation-cylinder.md, docs/validation-square.md)
 
 For every converged run of a campaign store, the reference table's
 Young's modulus at the run's (area, deformation) in the run's own scene

@@ -1,5 +1,5 @@
-"""The corners of HE-2D-FEM-22's range, solved directly (docs/solver.md;
-``--geometry square``: HE-3D-FEM-22's, docs/square.md)
+"""The corners of HE-2D-FEM-22's range, solved directly (docs/validation-cylinder.md;
+``--geometry square``: HE-3D-FEM-22's, docs/validation-square.md)
 
 The smallest and largest cell of the table's sampling (r = 3.09 and
 9.61 um), each at its stiffest and softest modulus of the reference's

@@ -1,5 +1,5 @@
 """D in one store against another table's at the same radius and
-modulus: D(square) / D(cylinder) per radius (#5)
+modulus: D(square) / D(cylinder) per radius (docs/validation-square.md)
 
 Issue #5 checks that the square channel's deformation tends to the
 cylinder's as the cell shrinks (the cell sees less of the corners). For

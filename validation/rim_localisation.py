@@ -1,5 +1,5 @@
 """Whether the seed cell's rear rim localises to the mesh's scale, on the
-first mesh (docs/square.md, "The rear rim collapses onto one element
+first mesh (docs/validation-square.md, "The rear rim collapses onto one element
 edge")
 
 A crease (Hong, Zhao and Suo 2009) is a non-linear surface instability

@@ -1,5 +1,5 @@
 """How far the seed cell's surface is compressed at its rear rim, on the
-first mesh (docs/square.md, "The rear rim")
+first mesh (docs/validation-square.md)
 
 Steps the seed cell (r = 7.82 um, default scene, square channel) from
 the stiff start through the given moduli on its first mesh (Newton's

@@ -1,4 +1,4 @@
-"""D of one scene under the fluid's regularisation and inertia (docs/solver.md)
+"""D of one scene under the fluid's regularisation and inertia (docs/validation-cylinder.md)
 
 Runs the same cell with the power law's low-shear regularisation
 gamma_min of 1-1000 1/s and with the fluid's inertia on, and prints D,

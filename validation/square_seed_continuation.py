@@ -1,5 +1,5 @@
 """The seed cell's continuation in the square channel, against the
-reference's own runs of the cell (docs/square.md)
+reference's own runs of the cell (docs/validation-square.md)
 
 Runs :func:`dclab_hyperlut.solver.core.continuation.continuation` for the seed cell
 (r = 7.82 um, default scene) through the given moduli, with the fluid

@@ -1,4 +1,4 @@
-"""The stiff limit D E^2 -> const of a run store against a table (#5)
+"""The stiff limit D E^2 -> const of a run store against a table (docs/validation-square.md)
 
 Deformation is the circularity deficit of the projected contour, which
 is quadratic in a small shape perturbation; the perturbation of a stiff

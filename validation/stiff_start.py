@@ -2,10 +2,10 @@
 
 Every continuation starts from a nearly rigid cell (30 kPa here): Stokes
 flow at the power law's consistency, then Newton's method for the power
-law from it. Before session 12 the Stokes solve had Stokes' own inflow
-profile and outlet pressure (``stokes-own``); ``SteadyFSI.stiff_start``
-now keeps the scene's (the power law's developed inflow and outlet
-pressure). Each way on a new model of the same scene, one process:
+law from it. ``SteadyFSI.stiff_start`` keeps the scene's boundary data
+(the power law's developed inflow and outlet pressure); the alternative
+``stokes-own`` gives the Stokes solve Stokes' own inflow profile and
+outlet pressure. Each way on a new model of the same scene, one process:
 power-law Newton steps, seconds, cell speed.
 
 Usage::
@@ -24,7 +24,7 @@ from dclab_hyperlut.solver.core.geometry import model_for
 
 
 def stokes_own(model, emodulus: float):
-    """The stiff start before session 12"""
+    """The stiff start with Stokes' own inflow and outlet pressure"""
     model.set_emodulus(emodulus)
     model._power.Set(0.0)
     model.set_inflow()

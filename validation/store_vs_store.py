@@ -1,4 +1,4 @@
-"""The same runs in two stores: a preset against a finer one (docs/solver.md)
+"""The same runs in two stores: a preset against a finer one (docs/solver-cost.md)
 
 For every (radius, modulus) converged in both stores (e.g. a coarse
 campaign and the same table at the medium preset, ``campaign --like``):

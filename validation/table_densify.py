@@ -1,4 +1,4 @@
-"""A sparse campaign's table with and without densification (#4)
+"""A sparse campaign's table with and without densification (docs/solver-campaigns.md)
 
 The truth is HE-2D-FEM-22's own runs: its records are COMSOL runs on a
 grid of radii (``validation/reference_runs.py`` recovers each record's

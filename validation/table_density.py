@@ -1,4 +1,4 @@
-"""Interpolation error of a table against its sampling density (#4)
+"""Interpolation error of a table against its sampling density (docs/solver-campaigns.md)
 
 How dense must a regenerated table be? The dense COMSOL table
 HE-2D-FEM-22 (216 isoelastics, about 76 points each) serves as the

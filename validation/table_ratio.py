@@ -1,4 +1,4 @@
-"""Two tables of the same scene compared: E ratio over (area, D) (#5)
+"""Two tables of the same scene compared: E ratio over (area, D) (docs/tables.md)
 
 The square-versus-cylinder comparison of Wittwer et al. 2022 (HE-3D-FEM-22
 against HE-2D-FEM-22: the square channel needs 4-27 % higher E for the

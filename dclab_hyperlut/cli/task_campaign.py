@@ -22,7 +22,7 @@ halved after each failure down to this relative change of E (default
 0.002; each failed step of a medium-preset cell costs about 100 s).
 --chord-contraction X lets Newton's method reuse its last Jacobian for
 a step that cuts the residual X-fold (0.25: about half the time of a
-continuation; default 0, Newton's method; docs/solver.md, "Chord steps").
+continuation; default 0, Newton's method; docs/solver-cost.md).
 
 exit codes: 0 every planned run stored, 1 a radius failed (run again to
 resume it) or a bad scene, 2 bad command line.

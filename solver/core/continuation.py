@@ -38,7 +38,7 @@ MIN_STEP = 0.002
 #: its last converged state, at its own modulus, when that lies this
 #: much (relative) below the last modulus reached: a steady state like
 #: any other, and the softest one of the radius (the soft edge of a
-#: table, where D grows fastest; session 8)
+#: table, where D grows fastest)
 SOFTEST_MIN_GAIN = 0.005
 #: The `reason` of such a result (converged)
 SOFTEST_REASON = "softest state before the continuation stalled"
@@ -75,7 +75,7 @@ REMESH_JACOBIAN = 0.6
 #: the fluid mesh motion is below this, or when the failed step would
 #: stall the continuation (a step that falls below its smallest) on a
 #: mesh not made at the current modulus: a fresh mesh passes where the
-#: old one stalls (session 11, r = 8.05 um, medium: the stall at 1.182
+#: old one stalls (r = 8.05 um, medium: the stall at 1.182
 #: kPa with a mesh Jacobian of 0.87, passed in one step of 2 % after a
 #: fluid or a whole remeshing, D the same to 4e-5 from both)
 REMESH_ON_FAILURE = 0.85
@@ -87,7 +87,7 @@ PREDICTOR_JACOBIAN = 0.5
 #: When the remeshing of a state fails, the state before it on the same
 #: mesh (one continuation step stiffer, less deformed) is remeshed
 #: instead and the continuation goes on from there with half the step
-#: (session 13: r = 9.61 um, coarse, with 23.75 kPa on its path: a step
+#: (r = 9.61 um, coarse, with 23.75 kPa on its path: a step
 #: 2.10 -> 1.248 kPa converged on a distorted state (cell elements of
 #: quality 1.63) whose whole and fluid remeshings both failed, and the
 #: continuation stalled at 1.244 kPa; without 23.75 kPa the path remeshed

@@ -21,7 +21,7 @@ logger = logging.getLogger(__name__)
 #: continuation's time (benchmarks/newton_chord.py: 0.47 coarse, 0.55
 #: medium, D the same to 5e-11), but in a medium campaign 2 of the 4
 #: radii finished stalled 16-25 % stiffer in E than without
-#: (docs/solver.md, "Chord steps"): off until the soft edge's reach with
+#: (docs/solver-cost.md): off until the soft edge's reach with
 #: it is measured on a whole campaign
 CHORD_CONTRACTION = 0.0
 

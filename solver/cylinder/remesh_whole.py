@@ -15,7 +15,7 @@ extrapolated linearly a few grid layers outside, and projected onto P2 on
 the new cell alone, with ``X_r = 0`` on the axis. The flow is carried
 over through the inverse mesh motion, the solid pressure at the new
 cell's vertices; :func:`settle` then removes the transfer residual by a
-homotopy (see docs/solver.md).
+homotopy (see docs/solver-continuation.md).
 """
 from __future__ import annotations
 

@@ -37,7 +37,7 @@ MIRROR_NORMALS = {"mirror_y": (0.0, 1.0, 0.0), "mirror_z": (0.0, 0.0, 1.0),
 #: order. Coarser than the cylinder's: a 3D point costs what hundreds of
 #: 2D points cost. The coarse preset (for tests) leaves the gap to one
 #: element; two there move the seed cell's E against HE-3D-FEM-22 from
-#: +4.4 % to +0.7 % at 5 kPa (7381 -> 20320 unknowns, docs/square.md).
+#: +4.4 % to +0.7 % at 5 kPa (7381 -> 20320 unknowns, docs/solver-cost.md).
 PRESETS_3D = {
     "coarse": dict(cell=1 / 3, far=0.5, length=6.0, gap=1, order=2),
     "medium": dict(cell=1 / 5, far=0.35, length=8.0, gap=3, order=2),

@@ -47,7 +47,7 @@ INVERSES = ("pardiso", "umfpack")
 #: UMFPACK pivots), and the residual then wanders at 1e-8 to 1e-5 of the
 #: scale where UMFPACK's converges quadratically; a continuation step
 #: from a good predictor starts at 1e-4 of the scale or less, so that its
-#: relative criterion asks for less than the floor (docs/square.md, "The
+#: relative criterion asks for less than the floor (docs/solver-model.md, "The
 #: residual floor")
 RESIDUAL_FLOOR = 1e-6
 
@@ -58,7 +58,7 @@ RESIDUAL_FLOOR = 1e-6
 #: such steps, then in 30 more of the pseudo-transient retry, while the
 #: mesh's smallest Jacobian went below 0; at medium each step costs
 #: 5-10 s, and the soft edge of the campaign's largest cells went to
-#: these retries (session 14)
+#: these retries
 STAGNATION_LIMIT = 3
 
 #: The fluid mesh slides along the wall in the flow direction: the mesh

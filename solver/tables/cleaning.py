@@ -10,7 +10,7 @@ The curve of a radius (``fit``):
 - ``"emodulus"`` (default): ``log E`` is a polynomial of degree
   `degree` (3) in ``log D``. At the soft end of a radius D(E) steepens
   towards a fold of the steady branch (local slope d ln D / d ln E from
-  -2 down to -5, docs/solver.md), which a cubic in log E cannot follow;
+  -2 down to -5, docs/solver-campaigns.md), which a cubic in log E cannot follow;
   E(D) stays smooth there. The residual is the table's own error, in E;
 - ``"deform"``: ``log D`` is a polynomial in ``log E`` (the form of the
   published cleaning; it removes valid runs at a steep soft end: r =
@@ -30,7 +30,7 @@ E ~ D^-1/2) or, at small deformation, by more than an absolute
 deformation `atol` (default 1e-4; in E through that slope:
 ``|E - E_fit| > max(threshold, atol / (2 D)) * E_fit``). The converged
 runs differ from a smooth curve by the discretisation error (0.25-0.5 %
-per remeshing, see docs/solver.md); a run that converged to a wrong
+per remeshing, see docs/solver-campaigns.md); a run that converged to a wrong
 state, or was spoilt by a failed remeshing, lies further off. RANSAC
 (implemented here in NumPy, deterministic for a given seed) fits exact
 polynomials through random minimal subsets, keeps the one with the most

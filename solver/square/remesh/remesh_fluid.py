@@ -81,7 +81,7 @@ logger = logging.getLogger(__name__)
 
 #: Move the midpoint nodes of the cell's interface edges to the middle
 #: of their curves when remeshing (:mod:`.midpoint_centring`; medium
-#: seed cell, session 16: the fresh fluid mesh at 1.5 kPa starts at a
+#: seed cell: the fresh fluid mesh at 1.5 kPa starts at a
 #: smallest Jacobian of 0.78 instead of 0.54, D moves by -0.08 %, and the
 #: continuation reaches 1.2 kPa instead of stalling at 1.305)
 CENTRE_MIDPOINTS = True
