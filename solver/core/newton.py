@@ -144,16 +144,9 @@ def newton(model, tol: float = 1e-9, maxit: int = 25,
                                 f"{rnorm / r0:.1e} after {it} steps)",
                                 chord_steps=chords)
         if chord is not None and not tau and CHORD_CONTRACTION > 0:
-            # a step with the last Jacobian, kept if it contracts the
-            # residual fast (it costs a back substitution and a
-            # residual, a tenth of a Newton step)
-            saved.data = vec
-            saved_res.data = res
-            chord(res, du)
-            vec.data -= du
-            trial = residual()
-            if (math.isfinite(trial) and trial < CHORD_CONTRACTION * rnorm
-                    and model.min_jacobian() > 0):
+            trial = _chord_step(model, chord, residual, res, rnorm, du,
+                                saved, saved_res)
+            if trial is not None:
                 chords += 1
                 rnorm = trial
                 step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
@@ -161,8 +154,6 @@ def newton(model, tol: float = 1e-9, maxit: int = 25,
                     return NewtonReport(True, it, rnorm / r0,
                                         chord_steps=chords)
                 continue
-            vec.data = saved  # exactly the state before
-            res.data = saved_res
             chord = None
         if it >= maxit:
             break
@@ -174,19 +165,7 @@ def newton(model, tol: float = 1e-9, maxit: int = 25,
             model._pseudo_time.Set(0.0)
         chord = model._factorised(free)
         chord(res, du)
-        vec.data -= du
-        # backtracking: halve the step while the residual explodes or
-        # the fluid mesh inverts (the barrier is infinite only at the
-        # points where it is integrated)
-        lam = 1.0
-        while lam > 1 / 64:
-            trial = residual()
-            if (math.isfinite(trial) and trial < 10 * rnorm
-                    and model.min_jacobian() > 0):
-                break
-            lam /= 2
-            vec.data += lam * du
-        du.data *= lam
+        lam = _line_search(model, residual, rnorm, du)
         step = ng.Norm(du) / max(ng.Norm(vec), 1e-300)
         if logger.isEnabledFor(logging.DEBUG):
             logger.debug("  Newton %d: residual %.3e (of %.3e), step "
@@ -215,3 +194,53 @@ def newton(model, tol: float = 1e-9, maxit: int = 25,
     return NewtonReport(False, maxit, last,
                         f"no convergence in {maxit} Newton steps",
                         chord_steps=chords)
+
+
+def _chord_step(model, chord, residual, res, rnorm: float, du, saved,
+                saved_res) -> float | None:
+    """A step with the last Jacobian (`chord`), kept if it contracts the
+    residual by :data:`CHORD_CONTRACTION` (it costs a back substitution
+    and a residual, a tenth of a Newton step)
+
+    Returns
+    -------
+    residual
+        The new residual norm, or None when the step was undone (the
+        state and its residual exactly as before)
+    """
+    vec = model.gf.vec
+    saved.data = vec
+    saved_res.data = res
+    chord(res, du)
+    vec.data -= du
+    trial = residual()
+    if (math.isfinite(trial) and trial < CHORD_CONTRACTION * rnorm
+            and model.min_jacobian() > 0):
+        return trial
+    vec.data = saved  # exactly the state before
+    res.data = saved_res
+    return None
+
+
+def _line_search(model, residual, rnorm: float, du) -> float:
+    """Take the Newton step `du` (already solved for), halved while the
+    residual explodes or the fluid mesh inverts (the barrier is infinite
+    only at the points where it is integrated)
+
+    Returns
+    -------
+    damping
+        The step's factor, down to 1/64; `du` is scaled by it
+    """
+    vec = model.gf.vec
+    vec.data -= du
+    lam = 1.0
+    while lam > 1 / 64:
+        trial = residual()
+        if (math.isfinite(trial) and trial < 10 * rnorm
+                and model.min_jacobian() > 0):
+            break
+        lam /= 2
+        vec.data += lam * du
+    du.data *= lam
+    return lam
