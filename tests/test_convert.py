@@ -15,7 +15,8 @@ import pytest
 
 import dclab_hyperlut as dh
 from dclab_hyperlut import cli
-from dclab_hyperlut.convert import convert, temporary_path
+from dclab_hyperlut.convert import convert
+from dclab_hyperlut.convert.outputs import temporary_files
 from dclab_hyperlut.example import write_example_rtdc
 
 from conftest import SHARED_MEASUREMENTS
@@ -269,27 +270,26 @@ def test_interrupted_run_leaves_no_output_and_rerun_works(tmp_path, sig):
                              "convert", str(path), "--no-progress", "-j",
                              "1"], stderr=subprocess.PIPE,
                             preexec_fn=_default_sigint)
-    tmp = temporary_path(out, proc.pid)
     t0 = time.time()
-    while not tmp.exists() and time.time() - t0 < 60:
+    while not temporary_files(out) and time.time() - t0 < 60:
         if proc.poll() is not None:
             pytest.fail("conversion ended before it could be interrupted")
         time.sleep(0.005)
-    assert tmp.exists()
+    assert temporary_files(out)  # written by the worker
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert not out.exists()  # nothing that looks complete
     if sig == signal.SIGINT:
         # also when h5py drops the KeyboardInterrupt in a weakref callback
         assert proc.returncode == 130, err.decode()[-2000:]
-        assert b"Interrupted." in err
-        assert not tmp.exists()  # cleaned up on the way out
+        assert b"Interrupted by SIGINT" in err
+        assert not temporary_files(out)  # cleaned up on the way out
     else:
         assert proc.returncode == -signal.SIGKILL
     assert sha256(path) == digest
     summary = convert([path], jobs=1)
     assert summary.count("converted") == 1
-    assert not tmp.exists()  # stale temporary file removed
+    assert not temporary_files(out)  # stale temporary file removed
     with dclab.new_dataset(out) as ds:
         assert len(ds) == 3_000_000 and "emodulus" in ds
 
@@ -326,25 +326,27 @@ def test_real_measurements(shared_rtdc, tmp_path):
 
 
 def test_interrupt_dropped_by_a_callback_still_stops(tmp_path, monkeypatch):
-    # Ctrl-C raised inside a weakref callback is printed and dropped by
-    # Python; the flag set by our handler still stops the rename
-    from dclab_hyperlut import convert as conv
+    """A stop request whose KeyboardInterrupt is dropped (Python drops one
+    raised inside a weakref callback) still keeps the output from being
+    published: the worker's flag is checked before the rename"""
+    from dclab_hyperlut.convert import file as conv_file
+    from dclab_hyperlut.convert.interrupt import STOP
     path = write_example_rtdc(tmp_path / "m.rtdc", size=1000)
     out = tmp_path / "m_hyperlut.rtdc"
-    write = conv._write_output
+    write = conv_file._write_output
 
     def write_then_interrupt(*args):
-        n = write(*args)
+        emod = write(*args)
         try:
-            conv._INTERRUPT.handler(signal.SIGINT, None)
+            STOP.handler(signal.SIGTERM, None)
         except KeyboardInterrupt:  # dropped, as in a callback
             pass
-        return n
+        return emod
 
-    monkeypatch.setattr(conv, "_write_output", write_then_interrupt)
-    with pytest.raises(KeyboardInterrupt):
-        convert([path], jobs=1)
+    monkeypatch.setattr(conv_file, "_write_output", write_then_interrupt)
+    res, = convert([path], jobs=1).results  # the worker inherits the patch
+    assert res.status == "failed" and "stopped by SIGTERM" in res.message
     assert not out.exists()
-    assert list(tmp_path.glob(".m_hyperlut*")) == []
-    monkeypatch.setattr(conv, "_write_output", write)
+    assert temporary_files(out) == []
+    monkeypatch.setattr(conv_file, "_write_output", write)
     assert convert([path], jobs=1).count("converted") == 1

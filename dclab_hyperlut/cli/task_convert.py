@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
-from ..convert import convert
+from ..convert import ConversionInterrupted, convert
 from ..dataset import DEFAULT_VISC_MODEL
 from ..errors import describe_error
 
@@ -16,8 +17,10 @@ input's metadata, a file basin to the input (or copies of its features)
 and the logs 'dclab-hyperlut' and 'dclab-hyperlut-warnings'. Inputs are
 never modified.
 
-exit codes: 0 all files converted or skipped, 1 a file failed or an
-output was in conflict (see --force), 2 bad command line.
+exit codes: 0 all files converted or skipped, 1 a file failed, an
+output was in conflict (see --force) or there was nothing to convert, 2
+bad command line, 128 + N stopped by signal N (130 Ctrl-C, 143 SIGTERM,
+129 SIGHUP).
 """
 
 
@@ -74,11 +77,21 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from ..convert import convert
+    from ..errors import describe_error
+
+    def say(line: str) -> None:
+        # above the progress bar, if any
+        tqdm.write(line, file=sys.stderr)
+
     def report(res) -> None:
         if res.status in ("failed", "conflict"):
-            # above the progress bar, if any
-            tqdm.write(f"{res.status.upper()}: {res.path_in}: {res.message}",
-                       file=sys.stderr)
+            say(f"{res.status.upper()}: {res.path_in}: {res.message}")
+        elif res.status == "converted" and res.few_valid:
+            say(f"WARNING: {res.path_in}: {res.describe_valid()} (the rest "
+                "lie outside the table)")
+        for note in res.notes:
+            say(f"note: {res.path_in}: {note}")
 
     try:
         summary = convert(
@@ -91,13 +104,31 @@ def run(args: argparse.Namespace) -> int:
             force=args.force, jobs=args.jobs,
             progress=not args.no_progress, debug=args.debug,
             on_result=report)
+    except ConversionInterrupted as exc:
+        if exc.summary is not None:
+            print(exc.summary.describe())
+        print(f"Interrupted by {signal.Signals(exc.signum).name}: no "
+              "output was started after it; the files in progress were "
+              "not written.", file=sys.stderr)
+        return 128 + exc.signum
+    except ValueError as exc:  # impossible settings, before any file
+        if args.debug:
+            raise
+        print(f"ERROR: {exc}", file=sys.stderr)
+        return 1
     except Exception as exc:
         if args.debug:
             raise
         print(f"ERROR: {describe_error(exc)}", file=sys.stderr)
         return 1
+    for folder in summary.empty_folders:
+        say(f"WARNING: {folder}: no .rtdc file"
+            + ("" if args.recursive else " (-r walks subfolders)"))
     for res in summary.results:
         if res.status == "skipped":
             print(f"skipped: {res.path_in}: {res.message}")
+    if not summary.results:
+        print("Nothing to convert.", file=sys.stderr)
+        return 1
     print(summary.describe())
     return 0 if summary.ok else 1
