@@ -32,7 +32,7 @@ from .results import FileResult
 from .settings import ConvertSettings
 
 #: Room an output needs besides its features: metadata, logs [bytes]
-OUTPUT_OVERHEAD = 1024**2
+OUTPUT_OVERHEAD = 256 * 1024
 
 
 def table_digest(table: LookupTable) -> str:
