@@ -7,12 +7,6 @@ import tempfile
 import time
 import warnings
 
-import numpy as np
-
-from ..catalog import default_lut, load_table
-from ..dataset import emodulus
-from ..example import example_events, write_example_rtdc
-
 
 def example(output: str | pathlib.Path | None = None, events: int = 100000,
             lut_data: str | None = None) -> dict:
@@ -38,6 +32,11 @@ def example(output: str | pathlib.Path | None = None, events: int = 100000,
         synthetic cells
     """
     import dclab
+    import numpy as np
+
+    from ..catalog import default_lut, load_table
+    from ..dataset import emodulus
+    from ..example import example_events, write_example_rtdc
     lut_data = lut_data or default_lut()
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(output or pathlib.Path(tmp) / "example.rtdc")

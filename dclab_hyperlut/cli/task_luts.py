@@ -4,11 +4,10 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..catalog import available_tables
-
 
 def luts() -> list[dict]:
     """Summaries of every usable table (ours first, then dclab's)"""
+    from ..catalog import available_tables
     return [t.info() for t in available_tables()]
 
 
