@@ -37,6 +37,11 @@ from scipy.spatial import ConvexHull
 #: Default number of grid nodes (abscissa, deformation)
 DEFAULT_SHAPE = (1024, 1024)
 
+#: Version of the grid's construction: raise it with every change of
+#: :func:`build_grid` that changes its result, so that grids cached on
+#: disk (:mod:`.grid_cache`) by an older version are rebuilt
+GRID_VERSION = 1
+
 #: Relative bilinear error at a cell centre above which the cell is
 #: evaluated with the exact interpolant
 EXACT_TOLERANCE = 3e-4
@@ -105,6 +110,21 @@ class RegularGrid:
         return self.exact(x, y)
 
 
+def exact_interpolant(x: npt.NDArray, y: npt.NDArray, z: npt.NDArray,
+                      x_norm: float, y_norm: float) -> LinearNDInterpolator:
+    """dclab's piecewise linear interpolant of a table, normalised
+
+    Parameters
+    ----------
+    x, y, z
+        Scattered table: abscissa, deformation [-], Young's modulus [kPa]
+    x_norm, y_norm
+        Axis maxima the coordinates are divided by (as in dclab)
+    """
+    return LinearNDInterpolator(np.column_stack([x / x_norm, y / y_norm]),
+                                z)
+
+
 def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
                shape: tuple[int, int] = DEFAULT_SHAPE,
                y_axis: Axis | None = None,
@@ -147,8 +167,7 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
                 else (np.asarray, np.asarray))
 
     x_norm, y_norm = x.max(), y.max()
-    exact = LinearNDInterpolator(np.column_stack([x / x_norm, y / y_norm]),
-                                 z)
+    exact = exact_interpolant(x, y, z, x_norm, y_norm)
 
     def sample(xs: npt.NDArray, ts: npt.NDArray) -> npt.NDArray:
         # raster order keeps qhull's simplex walk short

@@ -22,7 +22,8 @@ import pandas as pd
 
 from ._version import __version__
 from .errors import LUTError, LUTFormatError
-from .grid import DEFAULT_SHAPE, RegularGrid, build_grid
+from .grid import DEFAULT_SHAPE, RegularGrid
+from .grid_cache import cached_grid
 
 Geometry = Literal["cylinder", "square"]
 Material = Literal["neo-hookean", "linear-elastic"]
@@ -189,7 +190,8 @@ class LookupTable:
 
     def grid(self, abscissa: str = "area_um",
              shape: tuple[int, int] = DEFAULT_SHAPE) -> RegularGrid:
-        """Regular grid of the table, built on first use and cached
+        """Regular grid of the table, built on first use and cached (in
+        memory, and on disk between processes: :mod:`.grid_cache`)
 
         Parameters
         ----------
@@ -205,10 +207,10 @@ class LookupTable:
         key = (abscissa, tuple(shape))
         with self._lock:
             if key not in self._grids:
-                self._grids[key] = build_grid(self.column(abscissa),
-                                              self.column("deform"),
-                                              self.column("emodulus"),
-                                              shape=shape)
+                self._grids[key] = cached_grid(self.column(abscissa),
+                                               self.column("deform"),
+                                               self.column("emodulus"),
+                                               shape=shape)
             return self._grids[key]
 
     def info(self) -> dict[str, Any]:

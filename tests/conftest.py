@@ -23,6 +23,15 @@ SHARED_MEASUREMENTS = {
 }
 
 
+@pytest.fixture(autouse=True)
+def grid_cache_dir(tmp_path_factory, monkeypatch):
+    """Cached grids go to a folder of the test session, never to the
+    user's home (one folder per session: the tests share its grids)"""
+    folder = tmp_path_factory.getbasetemp() / "grid-cache"
+    monkeypatch.setenv("DCLAB_HYPERLUT_CACHE_DIR", str(folder))
+    return folder / "grids"
+
+
 @pytest.fixture(scope="session")
 def shared_rtdc(tmp_path_factory):
     """Function: zip stem -> path of the extracted .rtdc (or skip)"""
