@@ -32,17 +32,39 @@ NAN_WARNING_FRACTION = 0.1
 INACCURATE_SPLINE_EXTRAPOLATION = False
 
 
-def _as_events(name: str, data, shape=None) -> npt.NDArray:
-    """Input feature as a flat contiguous float64 array"""
+def _as_events(name: str, data, size: int | None = None) -> npt.NDArray:
+    """Input feature as a flat contiguous float64 array
+
+    A scalar is repeated to `size` events.
+    """
     try:
         arr = np.asarray(data, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"`{name}` must be numeric, got "
                         f"{type(data).__name__}!") from None
-    if shape is not None and arr.shape != shape:
-        raise ValueError(f"`{name}` has shape {arr.shape}, but `deform` has "
-                         f"shape {shape}!")
+    if arr.ndim == 0 and size is not None:
+        return np.full(size, float(arr))
     return np.ascontiguousarray(arr.reshape(-1))
+
+
+def _event_shape(**inputs) -> tuple[int, ...]:
+    """Common shape of the per-event inputs, as dclab broadcasts them
+
+    Scalars (0-d) broadcast against arrays, as in dclab (e.g. one
+    `area_um` for many `deform`); arrays must have the same shape (a
+    length-1 array does not stretch to many events).
+    """
+    shape, first = (), None
+    for name, value in inputs.items():
+        this = np.shape(value)
+        if this == ():
+            continue
+        if first is None:
+            shape, first = this, name
+        elif this != shape:
+            raise ValueError(f"`{name}` has shape {this}, but `{first}` has "
+                             f"shape {shape}!")
+    return shape
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -113,7 +135,8 @@ def get_emodulus(deform: float | npt.ArrayLike,
     deform
         Deformation (1 - circularity) of the event(s) [-]
     area_um
-        Projected area of the event(s) [µm²]
+        Projected area of the event(s) [µm²]; a scalar applies to every
+        `deform` (and a scalar `deform` to every `area_um`), as in dclab
     volume
         Volume of the event(s) [µm³], instead of `area_um`, for tables
         with a volume axis
@@ -130,7 +153,9 @@ def get_emodulus(deform: float | npt.ArrayLike,
         Detector pixel size [µm] for the pixelation correction; 0
         disables it
     temperature
-        Temperature [°C], a number or one per event
+        Temperature [°C], a number or one per event; NaN, ±inf, at or
+        below absolute zero or a frozen medium give NaN (see
+        :func:`dclab_hyperlut.viscosity.invalid_temperature`)
     lut_data
         Table: identifier (ours or dclab's), path (HDF5 or dclab text),
         :class:`~dclab_hyperlut.table.LookupTable` or tuple (array,
@@ -153,15 +178,21 @@ def get_emodulus(deform: float | npt.ArrayLike,
     Returns
     -------
     emodulus
-        Young's modulus [kPa], shaped like `deform` (a 0-d array for a
-        scalar); NaN for events outside the table or with NaN input
+        Young's modulus [kPa], shaped like `deform` or, if that is a
+        scalar, like `area_um` (`volume`) or the per-event
+        `temperature` (a 0-d array if all are scalars); NaN for events
+        outside the table, with NaN input or an invalid temperature
 
     Warns
     -----
     YoungsModulusLookupTableExceededWarning
-        More than 10 % of the events are NaN
+        More than 10 % of the events are NaN for a reason other than
+        their temperature
     TemperatureOutOfRangeWarning
         The temperature is outside the viscosity model's range
+    InvalidTemperatureWarning
+        Some temperatures give no viscosity (a subclass of the above):
+        those events are NaN
 
     Notes
     -----
@@ -175,7 +206,6 @@ def get_emodulus(deform: float | npt.ArrayLike,
     """
     del copy  # inputs are never modified
     table = load_table(lut_data)
-    shape = np.shape(deform)
     if area_um is not None and volume is not None:
         raise ValueError("Give `area_um` or `volume`, not both!")
     if area_um is None and volume is None:
@@ -184,17 +214,22 @@ def get_emodulus(deform: float | npt.ArrayLike,
     if abscissa not in table.abscissae:
         raise LUTError(f"Table '{table.identifier}' has no '{abscissa}' "
                        f"axis; pass {' or '.join(table.abscissae)}!")
-    y = _as_events("deform", deform)
-    x = _as_events(abscissa, area_um if area_um is not None else volume,
-                   shape)
+    xdata = area_um if area_um is not None else volume
+    per_event_temp = temperature is not None and np.ndim(temperature) > 0
+    shape = _event_shape(deform=deform, **{abscissa: xdata},
+                         **({"temperature": temperature}
+                            if per_event_temp else {}))
+    size = int(np.prod(shape))
+    y = _as_events("deform", deform, size)
+    x = _as_events(abscissa, xdata, size)
     channel_width = _positive("channel_width", channel_width, "µm")
     flow_rate = _positive("flow_rate", flow_rate, "µL/s")
     if px_um is None or px_um == 0:
         px_um = 0
     else:
         px_um = _positive("px_um", px_um, "µm")
-    if temperature is not None and np.ndim(temperature) > 0:
-        temperature = _as_events("temperature", temperature, shape)
+    if per_event_temp:
+        temperature = _as_events("temperature", temperature)
 
     visco = get_viscosity_for(medium, channel_width, flow_rate, temperature,
                               visc_model)
@@ -217,7 +252,13 @@ def get_emodulus(deform: float | npt.ArrayLike,
     if extrapolate:
         _extrapolate(table, abscissa, x, y, emod, x_factor, y_delta, factor)
 
-    nans = np.count_nonzero(np.isnan(emod))
+    # events without a viscosity (invalid temperature) were reported by
+    # the viscosity's InvalidTemperatureWarning, not the table
+    no_visco = ~np.isfinite(visco)
+    if np.ndim(no_visco):
+        nans = np.count_nonzero(np.isnan(emod) & ~no_visco)
+    else:
+        nans = 0 if no_visco else np.count_nonzero(np.isnan(emod))
     if emod.size and nans / emod.size > NAN_WARNING_FRACTION:
         warnings.warn(
             f"The Young's modulus could not be computed for "
@@ -232,7 +273,8 @@ def _extrapolate(table: LookupTable, abscissa: str, x, y, emod, x_factor,
                  y_delta, factor) -> None:
     """dclab's spline extrapolation of the NaN events, in place"""
     from dclab.features.emodulus import extrapolate_emodulus
-    todo = np.flatnonzero(np.isnan(emod))
+    # only events with a viscosity (a finite scale factor)
+    todo = np.flatnonzero(np.isnan(emod) & np.isfinite(factor))
     if not todo.size:
         return
     grid = table.grid(abscissa)

@@ -16,7 +16,8 @@ from .catalog import default_lut
 from .compute import get_emodulus
 from .errors import DatasetError
 from .table import LookupTable
-from .viscosity import KNOWN_MEDIA, PowerLaw, ViscosityModel
+from .viscosity import (KNOWN_MEDIA, PowerLaw, ViscosityModel,
+                        canonical_medium, temperature_problem)
 
 #: Viscosity model when neither the caller nor the dataset names one
 #: (DCscope's default; dclab's ancillary falls back to herold-2017)
@@ -49,8 +50,15 @@ def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
     Raises
     ------
     DatasetError
-        For a reservoir measurement, or when something needed is
-        missing from both the arguments and the dataset
+        For a reservoir measurement, when something needed is missing
+        from both the arguments and the dataset, or for a single
+        temperature (argument, ``[calculation]`` or ``[setup]``) that
+        is not a number, not finite, at or below absolute zero or in a
+        frozen medium (see
+        :func:`dclab_hyperlut.viscosity.temperature_problem`); 0.0 °C
+        is a temperature. A per-event ``temp`` feature is returned as
+        it is: its bad events become NaN in :func:`get_emodulus`, with
+        an :class:`~dclab_hyperlut.errors.InvalidTemperatureWarning`
     """
     name = getattr(ds, "path", None) or getattr(ds, "identifier", "dataset")
     region = _config(ds, "setup", "chip region")
@@ -96,7 +104,9 @@ def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
         temperature, source = calc["emodulus temperature"], "calculation"
     if temperature is None and "temp" in ds:
         temperature, source = np.asarray(ds["temp"]), "temp feature"
-    if temperature is None and _config(ds, "setup", "temperature"):
+    if temperature is None and \
+            _config(ds, "setup", "temperature") is not None:
+        # 0.0 degC is a temperature
         temperature = _config(ds, "setup", "temperature")
         source = "setup:temperature"
     if temperature is None:
@@ -104,9 +114,38 @@ def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
                            "[setup] 'temperature'); give it explicitly!")
     visc_model = visc_model or calc.get("emodulus viscosity model") \
         or DEFAULT_VISC_MODEL
+    if np.ndim(temperature) == 0:
+        _check_scalar_temperature(name, medium, visc_model, temperature,
+                                  source)
     out.update(medium=medium, temperature=temperature,
                visc_model=visc_model, temperature_source=source)
     return out
+
+
+def _check_scalar_temperature(name, medium: str, visc_model: str,
+                              temperature, source: str) -> None:
+    """DatasetError for one temperature [°C] that gives no viscosity
+
+    A single temperature (argument, ``[calculation]`` or ``[setup]``)
+    that is not finite, at or below absolute zero or in a frozen medium
+    would make every event NaN: that is a failure naming the value and
+    where it came from. Per-event temperatures (the ``temp`` feature)
+    give NaN for the bad events only, with a warning.
+    """
+    where = {"argument": "`temperature` argument",
+             "calculation": "[calculation] 'emodulus temperature'",
+             "setup:temperature": "[setup] 'temperature'"}.get(source, source)
+    try:
+        value = float(temperature)
+    except (TypeError, ValueError):
+        raise DatasetError(f"{name}: the {where} must be a number [degC], "
+                           f"got {temperature!r}!") from None
+    model = "kestin-1978" if canonical_medium(medium) == "water" \
+        else visc_model
+    problem = temperature_problem(model, value)
+    if problem is not None:
+        raise DatasetError(f"{name}: the {where} of {value!r} degC is "
+                           f"{problem}: no viscosity, no Young's modulus!")
 
 
 def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,

@@ -34,6 +34,17 @@ class TemperatureOutOfRangeWarning(HyperLUTWarning,
     """The temperature is outside the validity range of a viscosity model"""
 
 
+class InvalidTemperatureWarning(TemperatureOutOfRangeWarning):
+    """A temperature gives no viscosity: NaN, ±inf, at or below absolute
+    zero, or a frozen medium (see
+    :const:`dclab_hyperlut.viscosity.LOWEST_TEMPERATURES`)
+
+    Those events get NaN. dclab warns with its
+    ``TemperatureOutOfRangeWarning`` for ±inf (and returns inf or 0),
+    hence the subclass.
+    """
+
+
 class ExtrapolationWarning(HyperLUTWarning, _DclabKnowWhatYouAreDoingWarning):
     """Young's modulus values were extrapolated outside the table support"""
 

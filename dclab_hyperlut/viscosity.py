@@ -20,6 +20,13 @@ dclab's: the wall-shear-rate factor of a square duct (Kozicki) is
 ``buyukurganci-2022`` and :class:`PowerLaw`) but ``0.6771 + 0.2121/n`` in
 ``herold-2017``; Kozicki's value is 0.6771. The difference is 1 % in the
 shear rate and about 0.4 % in the viscosity at n = 0.6.
+
+Temperatures that give no viscosity (NaN, ±inf, at or below absolute
+zero, or a frozen medium: below 0 °C, and 0 °C for ``herold-2017``, see
+:const:`LOWEST_TEMPERATURES`) give NaN with an
+:class:`~dclab_hyperlut.errors.InvalidTemperatureWarning`; there dclab
+returns inf or 0 (±inf), extrapolated numbers (below 0 °C) or raises
+(complex powers, division by zero).
 """
 from __future__ import annotations
 
@@ -31,10 +38,11 @@ import numpy as np
 import numpy.typing as npt
 from dclab.features.emodulus.viscosity import ALIAS_MEDIA, KNOWN_MEDIA
 
-from .errors import TemperatureOutOfRangeWarning
+from .errors import InvalidTemperatureWarning, TemperatureOutOfRangeWarning
 
 __all__ = ["ALIAS_MEDIA", "KNOWN_MEDIA", "PowerLaw", "ViscosityModel",
-           "get_viscosity", "shear_rate_square_channel"]
+           "get_viscosity", "shear_rate_square_channel",
+           "temperature_problem"]
 
 ViscosityModel = Literal["herold-2017", "herold-2017-fallback",
                          "buyukurganci-2022", "kestin-1978"]
@@ -44,6 +52,20 @@ TEMPERATURE_RANGES = {
     "buyukurganci-2022": (22.0, 37.0),
     "herold-2017": (18.0, 26.0),
     "kestin-1978": (0.0, 40.0),
+}
+
+#: Absolute zero [°C]
+ABSOLUTE_ZERO = -273.15
+
+#: Lowest temperature [°C] at which each model gives a viscosity, and
+#: whether that bound itself is allowed. All media are aqueous and
+#: frozen below 0 °C (the lower end of ``kestin-1978``'s range, where
+#: dclab does not warn); ``herold-2017``'s factor ``(T/T0)^-0.866``
+#: (T in °C) is infinite at 0 °C and complex below.
+LOWEST_TEMPERATURES = {
+    "buyukurganci-2022": (0.0, True),
+    "herold-2017": (0.0, False),
+    "kestin-1978": (0.0, True),
 }
 
 #: buyukurganci-2022: shared constants alpha [1/K] and lambda [K], and per
@@ -129,8 +151,125 @@ def shear_rate_square_channel(flow_rate: float | npt.NDArray,
     return 8 * flow_rate / width_mm**3 * (0.6671 + 0.2121 / flow_index)
 
 
+def invalid_temperature(model: str, temperature: float | npt.NDArray
+                        ) -> npt.NDArray:
+    """Where a temperature gives no viscosity with `model`
+
+    Parameters
+    ----------
+    model
+        Key of :const:`LOWEST_TEMPERATURES`; another name only rules out
+        non-finite values and those at or below absolute zero
+    temperature
+        Temperature(s) [°C]
+
+    Returns
+    -------
+    invalid
+        Boolean array shaped like `temperature`: NaN, ±inf, at or below
+        absolute zero, or below the frozen medium's bound of
+        :const:`LOWEST_TEMPERATURES`
+    """
+    temperature = np.asarray(temperature, dtype=float)
+    invalid = ~np.isfinite(temperature)
+    tlow, inclusive = LOWEST_TEMPERATURES.get(model, (ABSOLUTE_ZERO, False))
+    # comparisons with NaN are False and silent
+    invalid |= temperature < tlow if inclusive else temperature <= tlow
+    return invalid
+
+
+def temperature_problem(model: str, temperature: float) -> str | None:
+    """Why a single temperature gives no viscosity, or None
+
+    Parameters
+    ----------
+    model
+        Viscosity model (see :func:`invalid_temperature`);
+        "herold-2017-fallback" is "herold-2017"
+    temperature
+        Temperature [°C]
+
+    Returns
+    -------
+    problem
+        A short description ("not a number", "infinite", "at or below
+        absolute zero (-273.15 degC)", "the medium is frozen ...") or
+        None for a usable temperature
+    """
+    if model == "herold-2017-fallback":
+        model = "herold-2017"
+    value = float(temperature)
+    if np.isnan(value):
+        return "not a number"
+    if np.isinf(value):
+        return "infinite"
+    if value <= ABSOLUTE_ZERO:
+        return f"at or below absolute zero ({ABSOLUTE_ZERO} degC)"
+    if invalid_temperature(model, value):
+        tlow, inclusive = LOWEST_TEMPERATURES[model]
+        return (f"{'below' if inclusive else 'at or below'} {tlow} degC, "
+                f"where the medium of the '{model}' model is frozen")
+    return None
+
+
+def screen_temperature(model: str, temperature: float | npt.NDArray
+                       ) -> float | npt.NDArray:
+    """Temperature(s) with the invalid ones set to NaN, with warnings
+
+    Invalid temperatures (see :func:`invalid_temperature`) give a
+    :class:`InvalidTemperatureWarning` naming their count and kind and
+    become NaN, so that their viscosity is NaN without RuntimeWarnings.
+    Usable temperatures outside the model's range give a
+    :class:`TemperatureOutOfRangeWarning` (see :func:`check_temperature`).
+
+    Parameters
+    ----------
+    model
+        Key of :const:`TEMPERATURE_RANGES`
+    temperature
+        Temperature(s) [°C]
+
+    Returns
+    -------
+    temperature
+        Temperature(s) [°C], a float for a scalar input
+    """
+    temp = np.asarray(temperature, dtype=float)
+    invalid = invalid_temperature(model, temp)
+    if np.any(invalid):
+        bad = temp[invalid]
+        kinds = []
+        for label, mask in (("NaN", np.isnan(bad)),
+                            ("inf", np.isposinf(bad)),
+                            ("-inf", np.isneginf(bad))):
+            if np.any(mask):
+                kinds.append(label)
+        finite = bad[np.isfinite(bad)]
+        if np.any(finite <= ABSOLUTE_ZERO):
+            kinds.append(f"at or below absolute zero, min. "
+                         f"{finite.min():.2f} degC")
+        frozen = finite[finite > ABSOLUTE_ZERO]
+        if frozen.size:
+            tlow, inclusive = LOWEST_TEMPERATURES[model]
+            kinds.append(f"{'below' if inclusive else 'at or below'} "
+                         f"{tlow} degC, a frozen medium, min. "
+                         f"{frozen.min():.2f} degC")
+        what = (f"{bad.size} of {temp.size} events" if temp.ndim
+                else "the temperature")
+        warnings.warn(
+            f"For the '{model}' model, {what} cannot give a viscosity "
+            f"({', '.join(kinds)}): their Young's modulus is NaN!",
+            InvalidTemperatureWarning, stacklevel=4)
+        temp = np.where(invalid, np.nan, temp)
+    check_temperature(model, temp)
+    return temp if temp.ndim else float(temp)
+
+
 def check_temperature(model: str, temperature: float | npt.NDArray) -> None:
     """Warn with :class:`TemperatureOutOfRangeWarning` outside the range
+
+    Only finite temperatures are judged (see :func:`screen_temperature`
+    for the others).
 
     Parameters
     ----------
@@ -141,15 +280,16 @@ def check_temperature(model: str, temperature: float | npt.NDArray) -> None:
     """
     tmin, tmax = TEMPERATURE_RANGES[model]
     temperature = np.asarray(temperature, dtype=float)
-    if not np.any(np.isfinite(temperature)):
-        return  # nothing to judge (empty or all NaN)
-    tlo = np.nanmin(temperature)
-    thi = np.nanmax(temperature)
+    finite = temperature[np.isfinite(temperature)]
+    if not finite.size:
+        return  # nothing to judge (empty or none finite)
+    tlo = finite.min()
+    thi = finite.max()
     if tlo < tmin or thi > tmax:
         warnings.warn(
             f"For the '{model}' model, the temperature should be in "
             f"[{tmin}, {tmax}] degC! Got min/max of [{tlo:.1f}, {thi:.1f}] "
-            f"degC.", TemperatureOutOfRangeWarning, stacklevel=3)
+            f"degC.", TemperatureOutOfRangeWarning, stacklevel=4)
 
 
 def viscosity_buyukurganci_2022(medium: str, channel_width: float,
@@ -169,7 +309,7 @@ def viscosity_buyukurganci_2022(medium: str, channel_width: float,
     temperature
         Temperature [°C]
     """
-    check_temperature("buyukurganci-2022", temperature)
+    temperature = screen_temperature("buyukurganci-2022", temperature)
     a, beta = B22_MEDIA[medium]
     kelvin = np.add(temperature, 273.15)
     n = B22_ALPHA * kelvin + beta
@@ -198,7 +338,7 @@ def viscosity_herold_2017(medium: str, channel_width: float,
     temperature
         Temperature [°C]
     """
-    check_temperature("herold-2017", temperature)
+    temperature = screen_temperature("herold-2017", temperature)
     k, n, t0 = H17_MEDIA[medium]
     # Herold's eq. 5.2 with Kozicki's 0.6771; all factors but the
     # bracket reduce to 8 Q / W^3 [1/s]
@@ -217,7 +357,7 @@ def viscosity_water_kestin_1978(temperature: float | npt.NDArray
     temperature
         Temperature [°C]
     """
-    check_temperature("kestin-1978", temperature)
+    temperature = screen_temperature("kestin-1978", temperature)
     dt = np.subtract(20, temperature)
     right = dt / (np.add(temperature, 96)) \
         * (1.2364 - 1.37e-3 * dt + 5.7e-6 * dt**2)
@@ -242,7 +382,9 @@ def get_viscosity(medium: str | PowerLaw = "0.49% MC-PBS",
     """Apparent viscosity [mPa s] of an RT-DC medium
 
     Same signature, defaults and semantics as dclab's ``get_viscosity``,
-    plus power-law media.
+    plus power-law media, and NaN (with an
+    :class:`~dclab_hyperlut.errors.InvalidTemperatureWarning`) for
+    temperatures that give no viscosity (see the module docstring).
 
     Parameters
     ----------
