@@ -80,6 +80,7 @@ def probe(python: pathlib.Path, cwd: pathlib.Path) -> dict:
     return json.loads(proc.stdout)
 
 
+@pytest.mark.slow
 def test_wheel(source, tmp_path):
     pip("wheel", "--no-deps", "--no-build-isolation", "-w",
         str(tmp_path / "dist"), str(source))
@@ -103,6 +104,7 @@ def test_wheel(source, tmp_path):
     assert info["tables"] == ["TEST-PKG-01"]
 
 
+@pytest.mark.slow
 def test_editable(source, tmp_path):
     info = install_and_probe(tmp_path, "-e", str(source))
     assert info["file"] == str(source / "dclab_hyperlut" / "__init__.py")

@@ -317,6 +317,7 @@ def test_pressure_at_the_cell_is_gauged_to_about_zero():
     assert abs(mean_ps) < 0.01 * drop  # measured 1e-3
 
 
+@pytest.mark.slow
 def test_many_remeshings_keep_the_solution(monkeypatch):
     """Remeshing at every continuation step: the same D to 0.5 %"""
     scene = Scene(radius=6.0, emodulus=2.0, resolution="coarse")
@@ -519,6 +520,7 @@ def test_linear_elastic_against_le_2d_fem_19(radius, emodulus):
     assert emodulus / float(e_ref) == pytest.approx(1, abs=0.015)
 
 
+@pytest.mark.slow
 def test_seed_point_against_the_reference_run():
     """The seed paper's cell (r = 7.82 um, E = 1 kPa, default scene),
     solved directly through 1.1 kPa (remeshing on the way), against the
@@ -547,6 +549,7 @@ def test_seed_point_against_the_reference_run():
                                            rel=1e-3)
 
 
+@pytest.mark.slow
 def test_smallest_softest_corner():
     """The softest corner of HE-2D-FEM-22: r = 3.09 um, E = 0.377 kPa
     (coarse), against the table's own records on its two softest
@@ -579,6 +582,7 @@ def test_smallest_softest_corner():
     assert 0.377 / e_ref == pytest.approx(1, abs=0.02)
 
 
+@pytest.mark.slow
 def test_largest_corners():
     """The largest cell of the sampling (r = 9.61 um, HE-2D-FEM-22's
     largest radius) from its stiffest modulus to the reference's softest

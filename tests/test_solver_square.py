@@ -116,6 +116,7 @@ def test_stiff_cell_is_the_rigid_sphere():
                                                  rel=1e-4)
 
 
+@pytest.mark.slow
 def test_stiff_limit_deformation_falls_as_one_over_e_squared():
     """D is quadratic in a small shape perturbation, which is linear in
     1/E for a stiff cell: D E^2 tends to a constant, with no offset in D
@@ -305,6 +306,7 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
                                                         rel=1e-12)
 
 
+@pytest.mark.slow
 def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     """Remeshing with the interface edges' midpoint nodes moved to the
     middle of their curves: a fresh fluid mesh closer to straight, the
@@ -347,6 +349,7 @@ def test_fluid_remeshing_centres_the_interface_edges(seed_square):
     assert d_new == pytest.approx(d_exact, rel=2e-3)
 
 
+@pytest.mark.slow
 def test_square_continuation_remeshes(monkeypatch, seed_square):
     """The continuation remeshes the square channel's fluid (forced at
     the first step here) and ends at the same state as without"""
@@ -371,7 +374,7 @@ def test_simulate_square_cli_json(capsys):
     cell's volume kept, a small deformation"""
     import json
     code = cli.main(["simulate", "--geometry", "square", "--radius", "3",
-                     "--emodulus", "20", "--resolution", "coarse", "--json"])
+                     "--emodulus", "200", "--resolution", "coarse", "--json"])
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 0 and len(out) == 1
     rec = json.loads(out[0])
@@ -382,20 +385,22 @@ def test_simulate_square_cli_json(capsys):
     assert rec["peak_surface_pressure"] > 0 and rec["peak_surface_shear"] > 0
 
 
-def test_square_surface_stresses():
+@pytest.mark.parametrize("resolution, imbalance", [
+    ("coarse", 0.08), pytest.param("medium", 0.02, marks=pytest.mark.slow)])
+def test_square_surface_stresses(resolution, imbalance):
     """Force balance of the fluid's traction on the force-free stiff
-    cell (medium: 0.8 % of the pressure force's scale; coarse 6 %), and
-    the current surface area"""
+    cell (measured: 6 % of the pressure force's scale at coarse, 0.8 % at
+    medium), and the current surface area"""
     from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.surface_stress import surface_stresses
     model = SquareFSI(Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
-                            emodulus=1e4, resolution="medium"))
+                            emodulus=1e4, resolution=resolution))
     assert model.newton().converged
     st = surface_stresses(model, n_theta=80, n_phi=16)
     assert np.sum(st.weights) == pytest.approx(4 * np.pi * 16, rel=1e-3)
     theta = np.repeat((np.arange(80) + 0.5) * np.pi / 80, 16)
     scale = np.sum(np.abs(st.pressure * np.cos(theta)) * st.weights)
-    assert abs(st.axial_force()) < 0.02 * scale
+    assert abs(st.axial_force()) < imbalance * scale
     assert st.peak_pressure > 0 and st.peak_shear > 0
 
 

@@ -6,11 +6,12 @@ from typing import Callable
 
 import numpy as np
 
+from . import remesh_fluid as fluid_remeshing
+from . import remesh_whole as whole_remeshing
 from ..core.observables import ShapeObservables, StressPeaks
 from ..core.scene import Scene
 from .model import AxisymmetricFSI
-from .remesh_fluid import edge_turns, remesh_fluid
-from .remesh_whole import remesh
+from .remesh_fluid import edge_turns
 from .shape import measure
 from .surface_stress import surface_stresses
 
@@ -36,9 +37,8 @@ class Cylinder:
     def remeshings(self, model) -> list[Callable]:
         turn = float(np.max(edge_turns(model))) / model.spec.max_turn
         logger.debug("largest turn per edge %.2f of the limit", turn)
-        if turn <= FULL_REMESH_TURN:
-            return [remesh_fluid, remesh]
-        return [remesh, remesh_fluid]
+        ways = [fluid_remeshing.remesh_fluid, whole_remeshing.remesh]
+        return ways if turn <= FULL_REMESH_TURN else ways[::-1]
 
     def measure(self, model) -> ShapeObservables:
         return measure(model)
