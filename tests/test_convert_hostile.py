@@ -21,7 +21,7 @@ import pytest
 
 import dclab_hyperlut as dh
 from dclab_hyperlut.convert import convert
-from dclab_hyperlut.convert.outputs import temporary_files
+from dclab_hyperlut.convert.outputs import temporary_files, temporary_path
 from dclab_hyperlut.example import write_example_rtdc
 
 CLI = [sys.executable, "-m", "dclab_hyperlut", "convert", "--no-progress"]
@@ -306,9 +306,7 @@ def test_long_names_and_stale_temporaries_when_skipped(tmp_path, source):
     path = shutil.copy(source, tmp_path / f"{name}.rtdc")
     out = tmp_path / f"{name}_hyperlut.rtdc"
     assert convert([path], jobs=1).count("converted") == 1
-    stale = temporary_files(out) or [out.with_name(
-        f".{temporary_files.__module__ and ''}")]
-    from dclab_hyperlut.convert.outputs import temporary_path
+    assert len(temporary_path(out).name) <= 40
     stale = temporary_path(out, pid=os.getpid())  # alive, but not writing
     stale.write_bytes(b"left by a killed run")
     assert convert([path], jobs=1).count("skipped") == 1
