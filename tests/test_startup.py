@@ -42,6 +42,7 @@ print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)))
 @pytest.mark.parametrize("argv", [["--version"], ["--help"],
                                   ["luts", "--help"], ["example", "--help"],
                                   ["plot", "--help"],
+                                  ["convert", "--help"],
                                   ["build-table", "--help"]])
 def test_light_commands_import_nothing_heavy(argv):
     assert run_python(MAIN.format(argv=argv, heavy=HEAVY)) == []
@@ -120,3 +121,9 @@ def test_lazy_names_are_the_documented_ones():
     assert "get_emodulus" in dir(dh)
     with pytest.raises(AttributeError):
         dh.no_such_name
+
+
+def test_convert_default_viscosity_model_is_the_packages():
+    from dclab_hyperlut.cli import task_convert
+    from dclab_hyperlut.dataset import DEFAULT_VISC_MODEL
+    assert task_convert.DEFAULT_VISC_MODEL == DEFAULT_VISC_MODEL

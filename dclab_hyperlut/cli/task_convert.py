@@ -5,9 +5,9 @@ import argparse
 import signal
 import sys
 
-from ..convert import ConversionInterrupted, convert
-from ..dataset import DEFAULT_VISC_MODEL
-from ..errors import describe_error
+#: The viscosity model of MC-PBS by default (``dataset.DEFAULT_VISC_MODEL``,
+#: repeated so that ``convert --help`` imports neither dclab nor SciPy)
+DEFAULT_VISC_MODEL = "buyukurganci-2022"
 
 EPILOG = """\
 Settings come from each file's metadata (channel width, flow rate, pixel
@@ -77,7 +77,7 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from ..convert import convert
+    from ..convert import ConversionInterrupted, convert
     from ..errors import describe_error
 
     def say(line: str) -> None:
