@@ -33,7 +33,7 @@ def moduli_reached(store_path: str | os.PathLike, scene: Scene
     sampling and only as far as it reached (the campaign of a coarse
     preset knows where each radius stalls: a finer one then spends no
     time searching for that edge). Softest states of stalled radii
-    (:data:`.run.SOFTEST_REASON`) count as converged runs.
+    (:data:`dclab_hyperlut.solver.core.continuation.SOFTEST_REASON`) count as converged runs.
 
     Parameters
     ----------

@@ -91,7 +91,7 @@ class CampaignSummary:
     converged: int = 0
     not_converged: int = 0
     #: softest states of stalled radii, stored beyond the plan
-    #: (:data:`.run.SOFTEST_REASON`)
+    #: (:data:`dclab_hyperlut.solver.core.continuation.SOFTEST_REASON`)
     softest: int = 0
     errors: list[str] = field(default_factory=list)
     seconds: float = 0.0
@@ -162,7 +162,7 @@ def run_campaign(store_path: str | os.PathLike, scene: Scene,
         (:func:`dclab_hyperlut.solver.core.continuation.continuation`)
     chord_contraction
         Newton's chord steps in the continuations (None: their default,
-        :data:`dclab_hyperlut.solver.core.steady_fsi.CHORD_CONTRACTION`; 0: none)
+        :data:`dclab_hyperlut.solver.core.newton.CHORD_CONTRACTION`; 0: none)
 
     Returns
     -------

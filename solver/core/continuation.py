@@ -68,7 +68,7 @@ PSEUDO_TIME_PATIENCE = 12
 PSEUDO_TIME_MAX_STEP = 0.1
 
 #: Remesh in the current configuration when the smallest Jacobian of
-#: the fluid mesh motion drops below this (see :mod:`.remesh`)
+#: the fluid mesh motion drops below this (see :mod:`dclab_hyperlut.solver.cylinder.remesh_whole`)
 REMESH_JACOBIAN = 0.6
 
 #: Remesh after a failed continuation step when the smallest Jacobian of
@@ -115,7 +115,7 @@ def simulate(scene: Scene, num_threads: int = 1,
     num_threads
         NGSolve threads (keep 1 when running one process per core)
     chord_contraction
-        Newton's chord steps (None: :data:`.steady.CHORD_CONTRACTION`;
+        Newton's chord steps (None: :data:`.newton.CHORD_CONTRACTION`;
         see :func:`continuation`)
 
     Returns
@@ -170,7 +170,7 @@ def continuation(scene: Scene, emoduli, num_threads: int = 1,
         larger value ends the search sooner (every failed step of a
         medium-preset cell costs about 100 s)
     chord_contraction
-        Newton's chord steps (:data:`.steady.CHORD_CONTRACTION`, the
+        Newton's chord steps (:data:`.newton.CHORD_CONTRACTION`, the
         default when None; 0: none): set only while the continuation
         computes, and recorded in each result's ``solver_options``
 

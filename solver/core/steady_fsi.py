@@ -1,7 +1,7 @@
 """What the steady fluid-structure models share (NGSolve)
 
-The discrete problems of :mod:`.axisym` (cylinder, meridian plane) and
-:mod:`.square` (square channel, 3D) have the same unknowns, in this order:
+The discrete problems of :mod:`dclab_hyperlut.solver.cylinder.model` (cylinder, meridian plane) and
+:mod:`dclab_hyperlut.solver.square.model` (square channel, 3D) have the same unknowns, in this order:
 fluid velocity (without the cell's part), fluid pressure, displacement
 (cell and mesh motion), cell pressure, cell speed U. This module holds
 their solver: Newton's method with backtracking against an inverted

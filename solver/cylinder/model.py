@@ -9,7 +9,7 @@ reference configuration (ALE):
   harmonic extension;
 - cell: incompressible, neo-Hookean or linear elastic (Hooke's law in
   the Euler-Almansi strain, or Saint Venant-Kirchhoff; see
-  :mod:`.solid_law`), total Lagrangian, mixed P2+bubble / discontinuous
+  :mod:`dclab_hyperlut.solver.core.solid_law`), total Lagrangian, mixed P2+bubble / discontinuous
   P1 (see :data:`SOLID_ELEMENT`), condensed element by element;
 - U is a global unknown fixed by zero mean axial displacement of the
   cell, which makes the net axial force on the cell vanish;
@@ -20,7 +20,7 @@ reference configuration (ALE):
 Internal units: µm, ms, Pa (velocities in µm/ms = mm/s, viscosities in
 Pa ms = mPa s). The formulation is that of the feasibility prototype
 (``../shared/notes/fem-feasibility.md``); its fluid mesh tangles at D of
-about 0.03-0.05, which :mod:`.remesh` cures by remeshing (the model then
+about 0.03-0.05, which :mod:`.remesh_whole` cures by remeshing (the model then
 carries a reference map to the stress-free sphere).
 """
 from __future__ import annotations

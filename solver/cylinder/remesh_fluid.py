@@ -1,6 +1,6 @@
 """Remeshing of the fluid alone; the cell keeps its elements
 
-The ALE fluid mesh of :mod:`.axisym` degenerates behind the shoulder of a
+The ALE fluid mesh of :mod:`.model` degenerates behind the shoulder of a
 strongly deformed cell. :func:`remesh_fluid` builds a new mesh of the
 current configuration from
 
@@ -12,7 +12,7 @@ current configuration from
 The new mesh is straight sided. The cell's fields are carried over
 element by element, exactly: on each cell element the current position
 ``x`` and the stress-free position ``X`` (the reference map, see
-:class:`.axisym.AxisymmetricFSI`) are the same functions of the
+:class:`.model.AxisymmetricFSI`) are the same functions of the
 element's barycentric coordinates as before. The new displacement is
 zero at the old vertices, its edge and bubble coefficients carry the
 curvature of the current configuration; the reference map is the old
@@ -22,7 +22,7 @@ element. So the cell's discrete equations are those of the old mesh
 the first mesh: to the P2 interpolation of its cubic geometry), and
 there is no scattered interpolation of the stress-free state. The flow
 is carried over through the inverse mesh motion (see
-:func:`.remesh.transfer_flow`) and re-solved around the fixed shape
+:func:`.remesh_whole.transfer_flow`) and re-solved around the fixed shape
 before the whole problem is solved again.
 
 Netgen splits some of the polygon's edges (where the fluid's mesh size
@@ -32,8 +32,8 @@ restricted (exact for the positions and the pressure; the cubic bubble
 of the displacement starts at zero).
 
 :func:`edge_turns` measures how well the cell's boundary edges still
-resolve its shape; the continuation (:mod:`.run`) remeshes the cell too
-(:mod:`.remesh`, with shorter edges where the contour turns fast) when
+resolve its shape; the continuation (:mod:`dclab_hyperlut.solver.core.continuation`) remeshes the cell too
+(:mod:`.remesh_whole`, with shorter edges where the contour turns fast) when
 they do not.
 """
 from __future__ import annotations

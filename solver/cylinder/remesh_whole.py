@@ -1,12 +1,12 @@
 """Remeshing in the current configuration, the stress-free state carried
 
-The ALE fluid mesh of :mod:`.axisym` degenerates behind the shoulder of a
+The ALE fluid mesh of :mod:`.model` degenerates behind the shoulder of a
 strongly deformed cell. :func:`remesh` builds a fresh mesh of the current
 configuration (the deformed cell and the fluid around it) and carries the
 solid's stress-free state over as a *reference map* ``X(x)``: the
 position in the undeformed sphere of every point of the new mesh. The
 solid's deformation gradient is then ``F = (I + grad d) F0`` with
-``F0 = (grad X)^-1`` (see :class:`.axisym.AxisymmetricFSI`).
+``F0 = (grad X)^-1`` (see :class:`.model.AxisymmetricFSI`).
 
 ``X(x)`` is sampled forward on the old cell (``x = y + d(y)``,
 ``X = X_old(y)`` at integration points and on the interface, mirrored at

@@ -11,7 +11,7 @@ for the pressure gradient ``G = -dp/dx`` that carries the flow rate Q.
   Fluid Flow*, eq. 3-48), :func:`newtonian_velocity`,
   :func:`newtonian_flow_coefficient` (``Q = c W^4 G / eta``, c =
   0.0351443);
-- power law (regularised as in :class:`~.scene.Fluid`): finite elements
+- power law (regularised as in :class:`~dclab_hyperlut.solver.core.scene.Fluid`): finite elements
   on one eighth of the cross-section (``0 <= z <= y <= W/2``; the mirror
   lines are natural boundaries of the scalar problem), Newton's method
   for ``w`` and a secant iteration on ``log G`` (``Q ~ G^(1/n)`` for the
@@ -233,7 +233,7 @@ def section_flow(mesh, multiplicity: int, units: dict, flow_rate: float,
     multiplicity
         Copies of the mesh that make the whole cross-section
     units
-        The fluid in the solver's units (:func:`.axisym.flow_units`)
+        The fluid in the solver's units (:func:`dclab_hyperlut.solver.core.steady_fsi.flow_units`)
     flow_rate
         Flow rate of the whole cross-section [µm³/ms]
     rtol

@@ -39,7 +39,7 @@ BONUS_INTORDER = 2
 INVERSES = ("pardiso", "umfpack")
 
 #: Newton's method has converged when the residual is below this fraction
-#: of the problem's scale (:attr:`.steady.SteadyFSI.residual_floor`), the
+#: of the problem's scale (:attr:`dclab_hyperlut.solver.core.steady_fsi.SteadyFSI.residual_floor`), the
 #: stiff start's initial residual, even where it is not below 1e-11 of
 #: the solve's own initial residual. MKL Pardiso's Newton directions
 #: differ from UMFPACK's by 1e-7 (velocity) and 5e-4 (displacement,
@@ -52,7 +52,7 @@ INVERSES = ("pardiso", "umfpack")
 RESIDUAL_FLOOR = 1e-6
 
 #: Newton's method gives up after this many steps in a row damped to
-#: 1/64 (:attr:`.steady.SteadyFSI.stagnation_limit`): on a fresh 3D
+#: 1/64 (:attr:`dclab_hyperlut.solver.core.steady_fsi.SteadyFSI.stagnation_limit`): on a fresh 3D
 #: fluid mesh that folds as the state relaxes (the coarse seed cell
 #: remeshed at 2.21 kPa) the residual crept from 1.2e-5 to 9.8e-6 in 12
 #: such steps, then in 30 more of the pseudo-transient retry, while the
@@ -85,8 +85,8 @@ def _compiled(cf):
 class SquareFSI(SteadyFSI):
     """The discrete steady problem of a cell in the square channel (3D)
 
-    The formulation of :class:`~.axisym.AxisymmetricFSI` in Cartesian
-    coordinates on one symmetric part of the channel (:mod:`.mesh3d`):
+    The formulation of :class:`~dclab_hyperlut.solver.cylinder.model.AxisymmetricFSI` in Cartesian
+    coordinates on one symmetric part of the channel (:mod:`.mesh`):
     P2/P1 Taylor-Hood fluid in the lab frame pulled back with
     ``F = I + grad d``, the mesh motion a barrier extension of the cell's
     displacement (sliding along the wall, :data:`WALL_SLIP`), an
@@ -95,7 +95,7 @@ class SquareFSI(SteadyFSI):
     U fixed by zero mean axial displacement of the cell. The diagonal
     mirror holds ``u . n = d . n = 0`` by penalties
     (:data:`MIRROR_PENALTY`). Without remeshing the fluid mesh tangles at
-    large deformation; :mod:`.fluid_remesh3d` remeshes the fluid (the
+    large deformation; :mod:`dclab_hyperlut.solver.square.remesh` remeshes the fluid (the
     model then carries a reference map to the stress-free sphere).
 
     Parameters
@@ -110,11 +110,11 @@ class SquareFSI(SteadyFSI):
         None (the mesh is the stress-free state) or a function of the
         mesh that returns the stress-free position of each point of the
         cell (a VectorH1 GridFunction, nodal P2 on the cell; see
-        :mod:`.fluid_remesh3d`): the solid's deformation gradient from
+        :mod:`dclab_hyperlut.solver.square.remesh`): the solid's deformation gradient from
         the stress-free state is then ``F F0``, ``F0 = (grad X)^-1``
     mesh
-        The mesh (default: :func:`.mesh3d.square_mesh` of `spec`), e.g.
-        a remeshed current configuration (:mod:`.fluid_remesh3d`)
+        The mesh (default: :func:`.mesh.square_mesh` of `spec`), e.g.
+        a remeshed current configuration (:mod:`dclab_hyperlut.solver.square.remesh`)
     """
 
     inverses = INVERSES

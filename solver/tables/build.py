@@ -212,7 +212,7 @@ def build_table(store_path: str | os.PathLike,
     Parameters
     ----------
     store_path
-        The run store (:mod:`.store`)
+        The run store (:mod:`dclab_hyperlut.solver.campaign.store`)
     identifier
         Table identifier (default :func:`default_identifier`)
     output

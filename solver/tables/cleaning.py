@@ -194,7 +194,7 @@ def clean_runs(runs: pd.DataFrame, model: CleaningModel = "per-radius",
     ----------
     runs
         Converged runs with the columns ``radius`` [µm], ``emodulus``
-        [kPa] and ``deform`` (e.g. from :func:`.store.read_runs`)
+        [kPa] and ``deform`` (e.g. from :func:`dclab_hyperlut.solver.campaign.store.read_runs`)
     model
         "per-radius" or "global" (see the module docstring)
     degree

@@ -1,5 +1,5 @@
 """The midpoint nodes of the cell's interface edges moved to the middle
-of their curves (3D, for :mod:`.fluid_remesh3d`)
+of their curves (3D, for :mod:`.remesh_fluid`)
 
 A fluid remeshing keeps the cell's elements and puts the curvature of
 the cell's surface into the P2 displacement of its edges. The cell's

@@ -1,7 +1,7 @@
 """Remeshing of the fluid alone in the square channel (3D); the cell
 keeps its elements
 
-The 3D counterpart of :mod:`.fluid_remesh` for :class:`.square.SquareFSI`
+The 3D counterpart of :mod:`dclab_hyperlut.solver.cylinder.remesh_fluid` for :class:`dclab_hyperlut.solver.square.model.SquareFSI`
 (prototype). The ALE fluid mesh tangles next to a deformed cell (the
 mesh Jacobian falls to zero at D of about 0.025-0.03 on the coarse
 preset). :func:`remesh_fluid` builds a new, straight-sided mesh of the
@@ -27,7 +27,7 @@ middle of their curves (:mod:`.midpoint_centring`,
 P2 interpolation error). Otherwise the cell's fields are carried over
 element by element, exactly: on each cell element the current position
 ``x`` and the stress-free position
-``X`` (the reference map of :class:`.square.SquareFSI`) are the same P2
+``X`` (the reference map of :class:`dclab_hyperlut.solver.square.model.SquareFSI`) are the same P2
 functions of the element's barycentric coordinates as before (the old
 mesh's curved geometry is P2). The new displacement is zero at the old
 vertices (but for the diagonal mirror's penalty leak ``d . n``: the
