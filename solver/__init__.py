@@ -7,12 +7,12 @@ from .core.scene import Fluid, Scene  # noqa: F401
 
 
 def simulate(*args, **kwargs):
-    """See :func:`dclab_hyperlut.solver.run.simulate`"""
+    """See :func:`dclab_hyperlut.solver.core.continuation.simulate`"""
     from .core.continuation import simulate as _simulate
     return _simulate(*args, **kwargs)
 
 
 def continuation(*args, **kwargs):
-    """See :func:`dclab_hyperlut.solver.run.continuation`"""
+    """See :func:`dclab_hyperlut.solver.core.continuation.continuation`"""
     from .core.continuation import continuation as _continuation
     return _continuation(*args, **kwargs)
