@@ -248,7 +248,9 @@ def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
     large = ref[inside, 1] > 0.005
     assert np.median(dev[large]) < 0.015
     assert np.percentile(dev[large], 95) < 0.035
-    assert np.percentile(dev, 95) > 0.08  # the stiff end, below
+    # characterisation, not a feature (docs/validation-square.md): below
+    # D = 0.005 the two tables agree once the reference's D is lowered by
+    # its stiff-end offset
     _, dev = deviation(1.5e-4)
     assert np.median(dev) < 0.01
     assert np.percentile(dev, 95) < 0.03
