@@ -7,6 +7,7 @@ mm/s, viscosities in Pa ms = mPa s... see :func:`internal_units`).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
+import math
 from typing import Literal
 
 from ...table import Fluid as TableFluid
@@ -126,6 +127,14 @@ class Scene:
         """Radius of the (equivalent) cylinder, or W/2 [µm]"""
         factor = CYLINDER_FACTOR if self.geometry == "cylinder" else 1.0
         return factor * self.channel_width / 2
+
+    @property
+    def cross_section(self) -> float:
+        """Area of the channel's cross-section [µm²]: the equivalent
+        cylinder's disc, or the square W²"""
+        if self.geometry == "cylinder":
+            return math.pi * self.channel_radius**2
+        return self.channel_width**2
 
     def with_(self, **changes) -> "Scene":
         """A copy with some fields changed"""

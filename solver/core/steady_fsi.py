@@ -11,7 +11,6 @@ element is condensed), the fluid's viscosity law and the mesh quality.
 from __future__ import annotations
 
 import logging
-import math
 
 import numpy as np
 
@@ -33,9 +32,7 @@ def flow_units(scene: Scene) -> dict:
     """Scene quantities in the solver's units (µm, ms, Pa)"""
     rc = scene.channel_radius
     q = scene.flow_rate * 1e6  # uL/s -> um^3/ms
-    section = (math.pi * rc**2 if scene.geometry == "cylinder"
-               else scene.channel_width**2)
-    mean = q / section
+    mean = q / scene.cross_section
     fl = scene.fluid
     if fl.model == "newtonian":
         consistency, n = fl.viscosity, 1.0  # [mPa s] = [Pa ms]
