@@ -103,15 +103,26 @@ def seed_square():
     return model, stiff, measure(model)
 
 
-def test_stiff_cell_is_the_rigid_sphere():
+def _stiff_sphere(resolution: str):
+    """The nearly rigid cell (r = 4 um, 10 MPa) in a Newtonian fluid,
+    solved"""
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    model = SquareFSI(Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
+                            emodulus=1e4, resolution=resolution))
+    assert model.newton().converged
+    return model
+
+
+@pytest.fixture(scope="module")
+def stiff_sphere_coarse():
+    return _stiff_sphere("coarse")
+
+
+def test_stiff_cell_is_the_rigid_sphere(stiff_sphere_coarse):
     """Newtonian fluid: the FSI model's stiff cell against the two-solve
     rigid sphere (a mesh without the cell), same preset"""
-    from dclab_hyperlut.solver.square.model import SquareFSI
-    scene = Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
-                  emodulus=1e4, resolution="coarse")
-    model = SquareFSI(scene)
-    assert model.newton().converged
-    rigid = rigid_speed.rigid_cell_speed(scene)
+    model = stiff_sphere_coarse
+    rigid = rigid_speed.rigid_cell_speed(model.scene)
     assert model.speed() * 1e-3 == pytest.approx(rigid.cell_speed,
                                                  rel=1e-4)
 
@@ -207,6 +218,7 @@ def test_newton_gives_up_when_it_stagnates(seed_square, monkeypatch):
         model.set_emodulus(5.0)
 
 
+@pytest.mark.slow
 def test_wall_slip_keeps_the_fluid_mesh_valid(seed_square, monkeypatch):
     """The fluid mesh slides along the wall (:data:`square.WALL_SLIP`):
     the wall's nodes stay on the wall and move along the flow with the
@@ -371,10 +383,12 @@ def test_square_continuation_remeshes(monkeypatch, seed_square):
 
 def test_simulate_square_cli_json(capsys):
     """The command line runs the square channel: one JSON line, the
-    cell's volume kept, a small deformation"""
+    cell's volume kept, a small deformation (at the continuation's rigid
+    start, 1000 kPa: the continuation itself is tested above)"""
     import json
     code = cli.main(["simulate", "--geometry", "square", "--radius", "3",
-                     "--emodulus", "200", "--resolution", "coarse", "--json"])
+                     "--emodulus", "1000", "--resolution", "coarse",
+                     "--json"])
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 0 and len(out) == 1
     rec = json.loads(out[0])
@@ -387,15 +401,13 @@ def test_simulate_square_cli_json(capsys):
 
 @pytest.mark.parametrize("resolution, imbalance", [
     ("coarse", 0.08), pytest.param("medium", 0.02, marks=pytest.mark.slow)])
-def test_square_surface_stresses(resolution, imbalance):
+def test_square_surface_stresses(resolution, imbalance, request):
     """Force balance of the fluid's traction on the force-free stiff
     cell (measured: 6 % of the pressure force's scale at coarse, 0.8 % at
     medium), and the current surface area"""
-    from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.surface_stress import surface_stresses
-    model = SquareFSI(Scene(geometry="square", radius=4.0, fluid=NEWTONIAN,
-                            emodulus=1e4, resolution=resolution))
-    assert model.newton().converged
+    model = (request.getfixturevalue("stiff_sphere_coarse")
+             if resolution == "coarse" else _stiff_sphere(resolution))
     st = surface_stresses(model, n_theta=80, n_phi=16)
     assert np.sum(st.weights) == pytest.approx(4 * np.pi * 16, rel=1e-3)
     theta = np.repeat((np.arange(80) + 0.5) * np.pi / 80, 16)

@@ -8,8 +8,7 @@ one, the reference's softest modulus above 290 um^2, 0.949 kPa, reached
 here through the 40-modulus sampling's 1.129, 1.035, 0.992 and 0.951
 kPa). Each corner: converged, volume against the sphere's, D, area,
 seconds, and HE-2D-FEM-22's E at the run's (area, D) through dclab's
-exact lookup (NaN outside its hull). Session 13, coarse: 5, 10, 65 and
-111 s; the tests run all four (``tests/test_solver_axisym.py -k
+exact lookup (NaN outside its hull). The slow tests run all four (``tests/test_solver_axisym.py -k
 "corner"``).
 
 Usage::

@@ -189,8 +189,7 @@ class SteadyFSI:
         (Stokes flow past a nearly rigid cell: one Newton step) with the
         scene's boundary data, then, from that flow, with the scene's
         power law (medium, r = 3.09 and 9.6 um: 6 power-law Newton steps;
-        16 and 11 from Stokes' own inflow and outlet pressure, session
-        12).
+        16 and 11 from Stokes' own inflow and outlet pressure).
 
         Parameters
         ----------
