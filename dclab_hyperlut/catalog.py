@@ -13,6 +13,7 @@ import pathlib
 import tempfile
 import threading
 
+from ._dclab_light import dclab_folder, dclab_imported
 from .errors import LUTError
 from .table import LookupTable, file_digest
 
@@ -46,10 +47,38 @@ def default_lut() -> str:
     return DEFAULT_LUT
 
 
+def _dclab_internal_luts() -> dict[str, pathlib.Path]:
+    """dclab's built-in tables: identifier -> text file
+
+    dclab's ``get_internal_lut_names_dict`` once dclab is imported;
+    before, the same files (``lut_<identifier>.txt`` next to its
+    ``load`` module) found without importing dclab.
+    """
+    if dclab_imported():
+        from dclab.features.emodulus import load as dload
+        return {ident: pathlib.Path(str(resources.files(
+            "dclab.features.emodulus") / name))
+            for ident, name in dload.get_internal_lut_names_dict().items()}
+    folder = dclab_folder() / "features" / "emodulus"
+    return {p.stem[4:]: p for p in sorted(folder.glob("lut_*.txt"))}
+
+
 def dclab_identifiers() -> list[str]:
     """dclab's built-in tables"""
-    from dclab.features.emodulus.load import get_internal_lut_names_dict
-    return sorted(get_internal_lut_names_dict())
+    return sorted(_dclab_internal_luts())
+
+
+def _dclab_lut_path(lut_data: str) -> pathlib.Path:
+    """dclab's ``get_lut_path`` (built-in or registered identifier);
+    ValueError for an unknown one. Tables are registered only once dclab
+    is imported: before, only the built-in ones exist."""
+    if dclab_imported():
+        from dclab.features.emodulus.load import get_lut_path
+        return pathlib.Path(get_lut_path(lut_data))
+    internal = _dclab_internal_luts()
+    if str(lut_data) not in internal:
+        raise ValueError(f"unknown LUT {lut_data!r}")
+    return internal[str(lut_data)]
 
 
 def load_table(lut_data: str | pathlib.Path | tuple | LookupTable,
@@ -80,9 +109,8 @@ def load_table(lut_data: str | pathlib.Path | tuple | LookupTable,
             path = ours[str(lut_data)]
             source = source or "lut_data"
         else:
-            from dclab.features.emodulus.load import get_lut_path
             try:
-                path = pathlib.Path(get_lut_path(lut_data))
+                path = _dclab_lut_path(lut_data)
             except ValueError:
                 known = sorted(set(ours) | set(dclab_identifiers()))
                 raise LUTError(f"Unknown LUT {str(lut_data)!r}: not a file "

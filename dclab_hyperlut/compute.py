@@ -17,8 +17,8 @@ import numpy.typing as npt
 
 from . import pxcorr, scale
 from .catalog import load_table
-from .errors import (ExtrapolationWarning, LUTError,
-                     YoungsModulusLookupTableExceededWarning)
+from . import errors
+from .errors import LUTError
 from .lookup import bilinear_lookup, exact_lookup
 from .table import LookupTable
 from .viscosity import PowerLaw, ViscosityModel, get_viscosity
@@ -265,7 +265,7 @@ def get_emodulus(deform: float | npt.ArrayLike,
             f"{nans / emod.size * 100:.0f}% of the data. This is because "
             f"they are not covered by the look-up table "
             f"'{table.identifier}'.",
-            YoungsModulusLookupTableExceededWarning, stacklevel=2)
+            errors.YoungsModulusLookupTableExceededWarning, stacklevel=2)
     return emod.reshape(shape)
 
 
@@ -294,6 +294,6 @@ def _extrapolate(table: LookupTable, abscissa: str, x, y, emod, x_factor,
                              deform_norm=grid.y_norm, inplace=True)
     if caught:
         warnings.warn("LUT extrapolation is barely tested and may yield "
-                      "unphysical values!", ExtrapolationWarning,
+                      "unphysical values!", errors.ExtrapolationWarning,
                       stacklevel=3)
     emod[todo] = sub * (factor[todo] / zscale if np.ndim(factor) else 1.0)

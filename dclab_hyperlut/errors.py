@@ -7,46 +7,25 @@ to dclab-hyperlut.
 """
 from __future__ import annotations
 
-from dclab.features.emodulus import (
-    KnowWhatYouAreDoingWarning as _DclabKnowWhatYouAreDoingWarning,
-    YoungsModulusLookupTableExceededWarning as _DclabLUTExceededWarning,
-)
-from dclab.features.emodulus.viscosity import (
-    TemperatureOutOfRangeWarning as _DclabTemperatureOutOfRangeWarning,
-)
-from dclab.warn import PipelineWarning
+#: The warning classes, defined in :mod:`._warning_classes` (which
+#: imports dclab, 1-2.6 s) when first used: a conversion that issues no
+#: warning does not import dclab
+WARNINGS = ("HyperLUTWarning", "YoungsModulusLookupTableExceededWarning",
+            "TemperatureOutOfRangeWarning", "InvalidTemperatureWarning",
+            "ExtrapolationWarning")
 
 
-class HyperLUTWarning(PipelineWarning):
-    """Base class of all warnings issued by dclab-hyperlut"""
+def __getattr__(name: str):
+    if name in WARNINGS:
+        from . import _warning_classes
+        value = getattr(_warning_classes, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-class YoungsModulusLookupTableExceededWarning(HyperLUTWarning,
-                                              _DclabLUTExceededWarning):
-    """More than 10 % of the events lie outside the table support
-
-    Those events get NaN, as in dclab.
-    """
-
-
-class TemperatureOutOfRangeWarning(HyperLUTWarning,
-                                   _DclabTemperatureOutOfRangeWarning):
-    """The temperature is outside the validity range of a viscosity model"""
-
-
-class InvalidTemperatureWarning(TemperatureOutOfRangeWarning):
-    """A temperature gives no viscosity: NaN, ±inf, at or below absolute
-    zero, or a frozen medium (see
-    :const:`dclab_hyperlut.viscosity.LOWEST_TEMPERATURES`)
-
-    Those events get NaN. dclab warns with its
-    ``TemperatureOutOfRangeWarning`` for ±inf (and returns inf or 0),
-    hence the subclass.
-    """
-
-
-class ExtrapolationWarning(HyperLUTWarning, _DclabKnowWhatYouAreDoingWarning):
-    """Young's modulus values were extrapolated outside the table support"""
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(WARNINGS))
 
 
 class LUTError(ValueError):

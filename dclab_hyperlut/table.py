@@ -254,7 +254,6 @@ class LookupTable:
         source
             Override the source label
         """
-        from dclab.features.emodulus import load as dload
         path = None
         if isinstance(lut_data, tuple):
             if len(lut_data) != 2:
@@ -263,7 +262,12 @@ class LookupTable:
             data = np.array(data, dtype=float)
             meta = copy.deepcopy(dict(meta))
             src = "file"
+        elif pathlib.Path(lut_data).is_file():
+            # a file: dclab's get_lut_path would return it (no dclab import)
+            path, src = pathlib.Path(lut_data), "file"
+            data, meta = _read_dclab_text(path)
         else:
+            from dclab.features.emodulus import load as dload
             try:
                 path = pathlib.Path(dload.get_lut_path(lut_data))
             except ValueError as exc:
@@ -472,7 +476,8 @@ def _json_default(obj):
 
 def _read_dclab_text(path: pathlib.Path) -> tuple[npt.NDArray, dict]:
     """dclab's ``load_mtext`` with clear errors for malformed files"""
-    from dclab.features.emodulus.load import load_mtext
+    from ._dclab_light import submodule
+    load_mtext = submodule("features.emodulus.load").load_mtext
     try:
         data, meta = load_mtext(path)
     except (AssertionError, KeyError) as exc:

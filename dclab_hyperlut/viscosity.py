@@ -36,9 +36,14 @@ import warnings
 
 import numpy as np
 import numpy.typing as npt
-from dclab.features.emodulus.viscosity import ALIAS_MEDIA, KNOWN_MEDIA
 
-from .errors import InvalidTemperatureWarning, TemperatureOutOfRangeWarning
+from . import errors
+from ._dclab_light import submodule as _dclab_submodule
+
+#: dclab's media names (its ``features.emodulus.viscosity``, read without
+#: ``import dclab``)
+ALIAS_MEDIA = _dclab_submodule("features.emodulus.viscosity").ALIAS_MEDIA
+KNOWN_MEDIA = _dclab_submodule("features.emodulus.viscosity").KNOWN_MEDIA
 
 __all__ = ["ALIAS_MEDIA", "KNOWN_MEDIA", "PowerLaw", "ViscosityModel",
            "get_viscosity", "shear_rate_square_channel",
@@ -259,7 +264,7 @@ def screen_temperature(model: str, temperature: float | npt.NDArray
         warnings.warn(
             f"For the '{model}' model, {what} cannot give a viscosity "
             f"({', '.join(kinds)}): their Young's modulus is NaN!",
-            InvalidTemperatureWarning, stacklevel=4)
+            errors.InvalidTemperatureWarning, stacklevel=4)
         temp = np.where(invalid, np.nan, temp)
     check_temperature(model, temp)
     return temp if temp.ndim else float(temp)
@@ -289,7 +294,7 @@ def check_temperature(model: str, temperature: float | npt.NDArray) -> None:
         warnings.warn(
             f"For the '{model}' model, the temperature should be in "
             f"[{tmin}, {tmax}] degC! Got min/max of [{tlo:.1f}, {thi:.1f}] "
-            f"degC.", TemperatureOutOfRangeWarning, stacklevel=4)
+            f"degC.", errors.TemperatureOutOfRangeWarning, stacklevel=4)
 
 
 def viscosity_buyukurganci_2022(medium: str, channel_width: float,
