@@ -7,6 +7,7 @@ under the output's lock and renamed when complete.
 """
 from __future__ import annotations
 
+import contextlib
 from dataclasses import asdict
 import errno
 import os
@@ -19,17 +20,25 @@ import warnings
 
 import numpy as np
 
+from .._dclab_light import version as dclab_version
 from .._version import __version__
 from ..catalog import load_table
 from ..dataset import require_features, resolve_settings
 from ..errors import DatasetError, describe_error
 from ..table import LookupTable, file_digest
 from .fingerprint import Fingerprint, input_digest, stored
+from .h5out import write_output
 from .interrupt import STOP
 from .logs import LOG_NAME, json_log, wrap_lines
 from .outputs import locked_output, publish, temporary_path
+from .plain import PlainMeasurement, open_plain
 from .results import FileResult
 from .settings import ConvertSettings
+
+#: Whether plain measurements are read and written with h5py alone,
+#: without importing dclab (:mod:`.plain`, :mod:`.h5out`); False: every
+#: file through dclab
+FAST_PATH = True
 
 #: Room an output needs besides its features: metadata, logs [bytes]
 OUTPUT_OVERHEAD = 256 * 1024
@@ -87,10 +96,9 @@ def _make_folder(folder: pathlib.Path) -> None:
 def _convert_locked(path_in: pathlib.Path, path_out: pathlib.Path,
                     settings: ConvertSettings, force: bool,
                     result: FileResult) -> None:
-    import dclab
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        with dclab.new_dataset(path_in) as ds:
+        with _open(path_in, settings) as ds:
             if len(ds) == 0:
                 raise DatasetError("empty measurement (0 events)")
             require_features(ds)
@@ -125,6 +133,21 @@ def _convert_locked(path_in: pathlib.Path, path_out: pathlib.Path,
     result.status = "converted"
     result.events = len(emod)
     result.valid = int(np.count_nonzero(np.isfinite(emod)))
+
+
+@contextlib.contextmanager
+def _open(path_in: pathlib.Path, settings: ConvertSettings):
+    """The input: a :class:`.plain.PlainMeasurement` when the fast path
+    applies (:const:`FAST_PATH`, no copied features, a plain file), else
+    a dclab dataset"""
+    if FAST_PATH and not settings.copy_features:
+        with open_plain(path_in) as plain:
+            if plain is not None:
+                yield plain
+                return
+    import dclab
+    with dclab.new_dataset(path_in) as ds:
+        yield ds
 
 
 def _read(ds, settings: ConvertSettings) -> dict:
@@ -163,21 +186,10 @@ def _write_output(ds, tmp: pathlib.Path, job: dict,
                   settings: ConvertSettings, caught: list,
                   notes: list[str]) -> np.ndarray:
     """Write the output to `tmp`; the Young's modulus [kPa]"""
-    import dclab
-    from dclab.rtdc_dataset import RTDCWriter
-
     from ..compute import get_emodulus, get_viscosity_for
     kw = job["kw"]
     emod = get_emodulus(deform=job["arrays"]["deform"],
                         area_um=job["arrays"]["area_um"], **kw)
-    if settings.copy_features:
-        feats = [f for f in ds.features_innate + ds.features_basin
-                 if f != "emodulus"]
-        ds.export.hdf5(tmp, features=sorted(set(feats)), filtered=False,
-                       logs=True, tables=True, basins=False, override=True)
-    else:
-        ds.export.hdf5(tmp, features=[], filtered=False, basins=True,
-                       override=True)
     table = job["table"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -186,7 +198,7 @@ def _write_output(ds, tmp: pathlib.Path, job: dict,
                                  kw["visc_model"])
     record = {
         "dclab-hyperlut version": __version__,
-        "dclab version": dclab.__version__,
+        "dclab version": dclab_version(),
         "numpy version": np.__version__,
         "python": platform.python_version(),
         "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
@@ -211,13 +223,35 @@ def _write_output(ds, tmp: pathlib.Path, job: dict,
     warn_lines = [f"{w.category.__name__}: {w.message}" for w in caught]
     user = {key.split(":", 1)[1]: value
             for key, value in job["fingerprint"].as_attrs().items()}
+    logs = {LOG_NAME: json_log(record),
+            LOG_NAME + "-warnings": wrap_lines(warn_lines)
+            or ["no warnings"]}
+    if isinstance(ds, PlainMeasurement):
+        write_output(ds, tmp, "emodulus", emod, user, logs)
+    else:
+        _write_with_dclab(ds, tmp, emod, user, logs, settings)
+    return emod
+
+
+def _write_with_dclab(ds, tmp: pathlib.Path, emod: np.ndarray,
+                      user: dict, logs: dict[str, list[str]],
+                      settings: ConvertSettings) -> None:
+    """dclab's export of `ds` (a basin, or the copied features) and the
+    modulus, user metadata and logs appended with its RTDCWriter"""
+    from dclab.rtdc_dataset import RTDCWriter
+    if settings.copy_features:
+        feats = [f for f in ds.features_innate + ds.features_basin
+                 if f != "emodulus"]
+        ds.export.hdf5(tmp, features=sorted(set(feats)), filtered=False,
+                       logs=True, tables=True, basins=False, override=True)
+    else:
+        ds.export.hdf5(tmp, features=[], filtered=False, basins=True,
+                       override=True)
     with RTDCWriter(tmp, mode="append") as hw:
         hw.store_feature("emodulus", emod)
         hw.store_metadata({"user": user})
-        hw.store_log(LOG_NAME, json_log(record))
-        hw.store_log(LOG_NAME + "-warnings",
-                     wrap_lines(warn_lines) or ["no warnings"])
-    return emod
+        for name, lines in logs.items():
+            hw.store_log(name, lines)
 
 
 def _summary(values):
