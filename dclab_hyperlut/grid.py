@@ -21,18 +21,24 @@ differs from the exact one by more than :const:`EXACT_TOLERANCE`
 table crosses (a cell whose four nodes are inside the hull lies inside
 it, the hull being convex). Events in marked cells are evaluated with
 the exact interpolant, so that the support of the lookup is the convex
-hull, as in dclab. The resolution and the tolerance were chosen by
+hull, as in dclab: through the triangles stored for each marked cell
+(:mod:`.cell_triangles`), so that a lookup needs neither SciPy nor its
+import; SciPy builds the grid and serves :func:`~.lookup.exact_lookup`. The resolution and the tolerance were chosen by
 measurement, see ``docs/grid_resolution.md``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from functools import cached_property
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import numpy.typing as npt
-from scipy.interpolate import LinearNDInterpolator
-from scipy.spatial import ConvexHull
+
+from .cell_triangles import CellTriangles, cell_triangles
+
+if TYPE_CHECKING:
+    from scipy.interpolate import LinearNDInterpolator
 
 #: Default number of grid nodes (abscissa, deformation)
 DEFAULT_SHAPE = (1024, 1024)
@@ -40,7 +46,7 @@ DEFAULT_SHAPE = (1024, 1024)
 #: Version of the grid's construction: raise it with every change of
 #: :func:`build_grid` that changes its result, so that grids cached on
 #: disk (:mod:`.grid_cache`) by an older version are rebuilt
-GRID_VERSION = 1
+GRID_VERSION = 2
 
 #: Relative bilinear error at a cell centre above which the cell is
 #: evaluated with the exact interpolant
@@ -81,8 +87,18 @@ class RegularGrid:
     #: Normalisation of the exact interpolant (dclab's axis maxima)
     x_norm: float
     y_norm: float
-    #: Exact piecewise linear interpolant in normalised coordinates
-    exact: LinearNDInterpolator = field(repr=False)
+    #: The table's normalised points (n, 2) and values (n,)
+    points: npt.NDArray = field(repr=False)
+    values: npt.NDArray = field(repr=False)
+    #: The exact interpolant's triangles in the marked cells
+    marked: CellTriangles = field(repr=False)
+
+    @cached_property
+    def exact(self) -> "LinearNDInterpolator":
+        """Exact piecewise linear interpolant in normalised coordinates
+        (SciPy's, built on first use)"""
+        from scipy.interpolate import LinearNDInterpolator
+        return LinearNDInterpolator(self.points, self.values)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -109,9 +125,18 @@ class RegularGrid:
         y = np.ascontiguousarray(y, dtype=float) / self.y_norm
         return self.exact(x, y)
 
+    def evaluate_marked(self, x: npt.ArrayLike, y: npt.ArrayLike,
+                        cells: npt.NDArray) -> npt.NDArray:
+        """:meth:`evaluate_exact` for points in marked cells, `cells`
+        their flat indices (padded grid), without SciPy
+        (:mod:`.cell_triangles`)"""
+        x = np.ascontiguousarray(x, dtype=float) / self.x_norm
+        y = np.ascontiguousarray(y, dtype=float) / self.y_norm
+        return self.marked.evaluate(x, y, np.asarray(cells))
+
 
 def exact_interpolant(x: npt.NDArray, y: npt.NDArray, z: npt.NDArray,
-                      x_norm: float, y_norm: float) -> LinearNDInterpolator:
+                      x_norm: float, y_norm: float) -> "LinearNDInterpolator":
     """dclab's piecewise linear interpolant of a table, normalised
 
     Parameters
@@ -121,6 +146,7 @@ def exact_interpolant(x: npt.NDArray, y: npt.NDArray, z: npt.NDArray,
     x_norm, y_norm
         Axis maxima the coordinates are divided by (as in dclab)
     """
+    from scipy.interpolate import LinearNDInterpolator
     return LinearNDInterpolator(np.column_stack([x / x_norm, y / y_norm]),
                                 z)
 
@@ -191,6 +217,7 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
     # the cells the hull boundary crosses: walk along every hull edge in
     # steps of a quarter cell (a cell the boundary enters is partial by
     # its corners, except near a sharp hull vertex, which this catches)
+    from scipy.spatial import ConvexHull
     hull = ConvexHull(np.column_stack([x, y]))
     hx = (x[hull.simplices] - xg[0]) / dx
     ht = (fwd(y[hull.simplices]) - tg[0]) / dt
@@ -216,9 +243,19 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
     coef[:-1, :-1] = np.stack([v00, v10 - v00, v01 - v00,
                                v11 - v10 - v01 + v00], axis=-1)
     coef[marked] = np.nan
-    return RegularGrid(x0=float(xg[0]), dx=float(dx), y0=float(tg[0]),
+
+    def to_cells(xn, yn):
+        with np.errstate(divide="ignore"):
+            return ((xn * x_norm - xg[0]) / dx + 1,
+                    (fwd(yn * y_norm) - tg[0]) / dt + 1)
+
+    grid = RegularGrid(x0=float(xg[0]), dx=float(dx), y0=float(tg[0]),
                        dy=float(dt), y_axis=y_axis, padded=padded,
                        exact_cells=marked,
                        coefficients=coef.reshape(-1, 4).astype(np.float32),
                        x_norm=float(x_norm), y_norm=float(y_norm),
-                       exact=exact)
+                       points=exact.points, values=z.copy(),
+                       marked=cell_triangles(exact.tri, z, marked,
+                                             to_cells))
+    grid.__dict__["exact"] = exact  # built already (cached_property)
+    return grid

@@ -29,8 +29,9 @@ import tempfile
 import numpy as np
 import numpy.typing as npt
 
+from .cell_triangles import CellTriangles
 from .grid import (DEFAULT_SHAPE, EXACT_TOLERANCE, GRID_VERSION, Axis,
-                   RegularGrid, build_grid, exact_interpolant)
+                   RegularGrid, build_grid)
 
 #: Environment variable naming the cache folder ("" disables the cache)
 CACHE_ENV = "DCLAB_HYPERLUT_CACHE_DIR"
@@ -38,6 +39,8 @@ CACHE_ENV = "DCLAB_HYPERLUT_CACHE_DIR"
 #: Scalar fields of :class:`RegularGrid` stored with its arrays
 _SCALARS = ("x0", "dx", "y0", "dy", "x_norm", "y_norm")
 _ARRAYS = ("padded", "exact_cells", "coefficients")
+#: Arrays of the marked cells' triangles, stored with this prefix
+_MARKED = "marked_"
 
 
 def cache_dir() -> pathlib.Path | None:
@@ -82,6 +85,8 @@ def load_cached(path: pathlib.Path, key: str, x: npt.NDArray,
                 return None
             fields = {name: float(npz[name]) for name in _SCALARS}
             fields.update({name: npz[name] for name in _ARRAYS})
+            marked = CellTriangles(**{name: npz[_MARKED + name]
+                                      for name in CellTriangles.ARRAYS})
             y_axis = str(npz["y_axis"])
     except FileNotFoundError:
         return None
@@ -92,8 +97,11 @@ def load_cached(path: pathlib.Path, key: str, x: npt.NDArray,
              and fields["coefficients"].shape == (padded.size, 4))
     if not nodes or y_axis not in ("linear", "log"):
         return None
-    exact = exact_interpolant(x, y, z, fields["x_norm"], fields["y_norm"])
-    return RegularGrid(y_axis=y_axis, exact=exact, **fields)
+    if not np.array_equal(marked.values, z):
+        return None
+    points = np.column_stack([x / fields["x_norm"], y / fields["y_norm"]])
+    return RegularGrid(y_axis=y_axis, points=points, values=marked.values,
+                       marked=marked, **fields)
 
 
 def store(grid: RegularGrid, folder: pathlib.Path, key: str) -> bool:
@@ -107,7 +115,9 @@ def store(grid: RegularGrid, folder: pathlib.Path, key: str) -> bool:
             np.savez(fobj, key=np.array(key), y_axis=np.array(grid.y_axis),
                      **{name: np.float64(getattr(grid, name))
                         for name in _SCALARS},
-                     **{name: getattr(grid, name) for name in _ARRAYS})
+                     **{name: getattr(grid, name) for name in _ARRAYS},
+                     **{_MARKED + name: getattr(grid.marked, name)
+                        for name in CellTriangles.ARRAYS})
         os.replace(tmp, folder / _file_name(key))
         tmp = None
     except OSError:

@@ -205,12 +205,10 @@ def bilinear_lookup(grid: RegularGrid, x: npt.NDArray, y: npt.NDArray,
     if parts:
         idx = np.concatenate([p[0] for p in parts])
         if idx.size:
-            # sorted by cell, qhull's simplex walk stays short
-            idx = idx[np.argsort(np.concatenate([p[1] for p in parts]),
-                                 kind="stable")]
+            cells = np.concatenate([p[1] for p in parts])
             xe = x[idx]
             ye = y[idx] if y_delta is None else y[idx] - y_delta(xe)
-            ze = grid.evaluate_exact(xe * x_factor, ye)
+            ze = grid.evaluate_marked(xe * x_factor, ye, cells)
             out[idx] = ze * (factor[idx] if factor_is_array else factor)
     return out
 
