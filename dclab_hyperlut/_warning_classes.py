@@ -3,12 +3,11 @@ dclab's, hence a module of their own, imported on first use)"""
 from __future__ import annotations
 
 from dclab.features.emodulus import (
-    KnowWhatYouAreDoingWarning as _DclabKnowWhatYouAreDoingWarning,
-    YoungsModulusLookupTableExceededWarning as _DclabLUTExceededWarning,
-)
+    KnowWhatYouAreDoingWarning as _DclabKnowWhatYouAreDoingWarning)
+from dclab.features.emodulus import (
+    YoungsModulusLookupTableExceededWarning as _DclabLUTExceededWarning)
 from dclab.features.emodulus.viscosity import (
-    TemperatureOutOfRangeWarning as _DclabTemperatureOutOfRangeWarning,
-)
+    TemperatureOutOfRangeWarning as _DclabTemperatureOutOfRangeWarning)
 from dclab.warn import PipelineWarning
 
 

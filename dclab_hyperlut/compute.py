@@ -15,9 +15,8 @@ import warnings
 import numpy as np
 import numpy.typing as npt
 
-from . import pxcorr, scale
+from . import errors, pxcorr, scale
 from .catalog import load_table
-from . import errors
 from .errors import LUTError
 from .lookup import bilinear_lookup, exact_lookup
 from .table import LookupTable
@@ -273,6 +272,7 @@ def _extrapolate(table: LookupTable, abscissa: str, x, y, emod, x_factor,
                  y_delta, factor) -> None:
     """dclab's spline extrapolation of the NaN events, in place"""
     from dclab.features.emodulus import extrapolate_emodulus
+
     # only events with a viscosity (a finite scale factor)
     todo = np.flatnonzero(np.isnan(emod) & np.isfinite(factor))
     if not todo.size:

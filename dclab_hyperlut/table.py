@@ -13,17 +13,19 @@ import hashlib
 import json
 import pathlib
 import threading
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 import h5py
 import numpy as np
 import numpy.typing as npt
-import pandas as pd
 
 from ._version import __version__
 from .errors import LUTError, LUTFormatError
 from .grid import DEFAULT_SHAPE, RegularGrid
 from .grid_cache import cached_grid
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 Geometry = Literal["cylinder", "square"]
 Material = Literal["neo-hookean", "linear-elastic"]
@@ -105,7 +107,10 @@ class LookupTable:
         Scattered records, one row per simulation (or interpolated
         between simulations, see the provenance), with at
         least the columns ``area_um`` [µm²] (or ``volume`` [µm³]),
-        ``deform`` [-] and ``emodulus`` [kPa]
+        ``deform`` [-] and ``emodulus`` [kPa]; a pandas DataFrame, or a
+        mapping of column names to arrays, of which the DataFrame is
+        made on first use of :attr:`records` (pandas is not imported
+        before: a lookup needs only the columns)
     geometry
         "cylinder" (axisymmetric, equivalent radius 1.094 W/2) or
         "square"
@@ -131,7 +136,7 @@ class LookupTable:
         The complete metadata dictionary (dclab's keys)
     """
     identifier: str
-    records: pd.DataFrame
+    records: pd.DataFrame | Mapping[str, npt.ArrayLike]
     geometry: Geometry
     channel_width: float
     flow_rate: float
@@ -144,13 +149,29 @@ class LookupTable:
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        self._columns: dict[str, npt.NDArray] | None = None
+        if isinstance(self.records, Mapping):
+            self._columns = {str(k): np.asarray(v, dtype=float)
+                             for k, v in self.records.items()}
+            del self.__dict__["records"]  # made by __getattr__
         self._grids: dict[tuple, RegularGrid] = {}
         self._lock = threading.Lock()
         self.validate()
 
+    def __getattr__(self, name: str):
+        # only called for attributes not found: the lazy records
+        columns = self.__dict__.get("_columns")
+        if name == "records" and columns is not None:
+            import pandas as pd
+            frame = pd.DataFrame(columns)
+            self.__dict__["records"] = frame
+            return frame
+        raise AttributeError(f"{type(self).__name__!r} object has no "
+                             f"attribute {name!r}")
+
     def __repr__(self) -> str:
         return (f"<LookupTable {self.identifier!r} {self.geometry}, "
-                f"{len(self.records)} records, {self.source}>")
+                f"{self.size} records, {self.source}>")
 
     # --- validation ---------------------------------------------------
     def validate(self) -> None:
@@ -170,23 +191,39 @@ class LookupTable:
                     and np.isfinite(value) and value > 0):
                 raise LUTFormatError(f"{name}: `{key}` must be a positive "
                                      f"number, got {value!r}!")
-        missing = {"deform", "emodulus"} - set(self.records.columns)
-        if missing or not set(ABSCISSAE) & set(self.records.columns):
+        missing = {"deform", "emodulus"} - set(self.columns)
+        if missing or not set(ABSCISSAE) & set(self.columns):
             raise LUTFormatError(f"{name}: records need the columns "
                                  "deform, emodulus and area_um or volume!")
-        if len(self.records) < 3:
+        if self.size < 3:
             raise LUTFormatError(f"{name}: needs at least 3 records!")
 
     # --- properties ---------------------------------------------------
     @property
+    def columns(self) -> list[str]:
+        """Names of the records' columns"""
+        if "records" in self.__dict__:
+            return [str(c) for c in self.records.columns]
+        return list(self._columns)
+
+    @property
+    def size(self) -> int:
+        """Number of records"""
+        if "records" in self.__dict__:
+            return len(self.records)
+        return len(next(iter(self._columns.values()), ()))
+
+    @property
     def abscissae(self) -> tuple[str, ...]:
         """Features the table can be looked up with (area_um, volume)"""
-        return tuple(f for f in ABSCISSAE if f in self.records.columns
-                     and np.all(np.isfinite(self.records[f])))
+        return tuple(f for f in ABSCISSAE if f in self.columns
+                     and np.all(np.isfinite(self.column(f))))
 
     def column(self, name: str) -> npt.NDArray:
         """Records of one column as a contiguous float64 array"""
-        return np.ascontiguousarray(self.records[name], dtype=float)
+        if "records" in self.__dict__:
+            return np.ascontiguousarray(self.records[name], dtype=float)
+        return np.ascontiguousarray(self._columns[name])
 
     def grid(self, abscissa: str = "area_um",
              shape: tuple[int, int] = DEFAULT_SHAPE) -> RegularGrid:
@@ -298,7 +335,7 @@ class LookupTable:
         for key in ("channel_width", "flow_rate", "fluid_viscosity"):
             if key not in meta:
                 raise LUTFormatError(f"{where}: metadata lack '{key}'!")
-        records = pd.DataFrame(data, columns=columns)
+        records = {col: data[:, i] for i, col in enumerate(columns)}
         fluid = Fluid.from_meta(meta, "fluid_consistency_coefficient" in meta,
                                 "fluid_viscosity")
         model = str(meta.get("model", "linear elastic")).lower()
@@ -455,7 +492,7 @@ class LookupTable:
                                     "fluid_newtonian_viscosity")
             meta = json.loads(at.get("metadata", "{}"))
             return cls(identifier=str(at["identifier"]),
-                       records=pd.DataFrame(cols),
+                       records=cols,
                        geometry=str(at["geometry"]),
                        channel_width=float(at["channel_width"]),
                        flow_rate=float(at["flow_rate"]),

@@ -178,18 +178,21 @@ def test_fast_path_equals_dclab_path_real(stem, shared_rtdc, tmp_path,
 
 
 def test_convert_process_does_not_import_dclab(example, tmp_path):
-    """the parent and its worker: no dclab module imported"""
+    """the parent and its worker, the table's grid cached: no dclab,
+    SciPy or pandas module imported (the first run builds the grid)"""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run(
-        [sys.executable, "-X", "importtime", "-m", "dclab_hyperlut",
-         "convert", "--no-progress", "-j", "1", "-o", str(tmp_path / "o"),
-         str(example)], env=env, capture_output=True, text=True,
-        timeout=300)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    for out in ("first", "second"):
+        proc = subprocess.run(
+            [sys.executable, "-X", "importtime", "-m", "dclab_hyperlut",
+             "convert", "--no-progress", "-j", "1", "-o",
+             str(tmp_path / out), str(example)], env=env,
+            capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert (tmp_path / out / "example_hyperlut.rtdc").exists()
     imported = [ln.rsplit("|", 1)[1].strip()
                 for ln in proc.stderr.splitlines()
                 if ln.startswith("import time:")]
     assert "dclab_hyperlut.convert.plain" in imported
-    assert not [m for m in imported if m == "dclab"
-                or m.startswith("dclab.")]
-    assert (tmp_path / "o" / "example_hyperlut.rtdc").exists()
+    heavy = [m for m in imported if m.split(".")[0] in
+             ("dclab", "scipy", "pandas")]
+    assert heavy == []

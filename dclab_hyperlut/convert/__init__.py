@@ -25,5 +25,6 @@ from .batch import convert  # noqa: F401
 from .file import convert_file  # noqa: F401
 from .outputs import (OUTPUT_SUFFIX, TEMP_SUFFIX, find_inputs,  # noqa: F401
                       temporary_path)
-from .results import ConversionInterrupted, ConversionSummary, FileResult  # noqa: F401
+from .results import (ConversionInterrupted, ConversionSummary,  # noqa: F401
+                      FileResult)
 from .settings import ConvertSettings  # noqa: F401

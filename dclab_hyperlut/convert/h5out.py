@@ -24,7 +24,8 @@ import h5py
 import numpy as np
 import numpy.typing as npt
 
-from .._dclab_light import submodule, version as dclab_version
+from .._dclab_light import submodule
+from .._dclab_light import version as dclab_version
 from .plain import PlainMeasurement
 
 #: dclab's ``CHUNK_SIZE_BYTES``: chunk size of feature datasets [bytes]
