@@ -1,12 +1,20 @@
 """Shared fixtures of the test suite"""
 from __future__ import annotations
 
+import os
 import pathlib
 import zipfile
 
 import numpy as np
 import pandas as pd
 import pytest
+
+#: The square channel's forms interpreted, not compiled to machine code:
+#: a coarse model assembles a few times in a test, compiling costs 20-45 s
+#: per model (``tests/test_solver_square.py::
+#: test_compiled_forms_equal_interpreted_ones`` checks both, slow); set
+#: before the solver is imported, inherited by subprocesses
+os.environ.setdefault("DCLAB_HYPERLUT_REALCOMPILE", "0")
 
 #: Real measurements (see ../shared/data/README.md); absent outside the
 #: project's workplace, in which case the tests that need them skip

@@ -3,6 +3,8 @@
 Independent references: the quarter domain for the eighth's diagonal
 mirror, Faxen's law for a small sphere, mass conservation of the inflow.
 """
+import shutil
+
 import numpy as np
 import pytest
 
@@ -125,6 +127,25 @@ def test_stiff_cell_is_the_rigid_sphere(stiff_sphere_coarse):
     rigid = rigid_speed.rigid_cell_speed(model.scene)
     assert model.speed() * 1e-3 == pytest.approx(rigid.cell_speed,
                                                  rel=1e-4)
+
+
+@pytest.mark.slow
+def test_compiled_forms_equal_interpreted_ones(stiff_sphere_coarse,
+                                              monkeypatch):
+    """The forms compiled to machine code (:data:`square.REALCOMPILE`,
+    the default where a compiler is found) give the interpreted forms'
+    state: the cell speed and D to rounding"""
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.shape import measure
+    if not (shutil.which("c++") or shutil.which("g++")):
+        pytest.skip("no C++ compiler on the PATH")
+    monkeypatch.setattr(square, "REALCOMPILE", True)
+    interpreted = stiff_sphere_coarse
+    compiled = SquareFSI(interpreted.scene)
+    assert compiled.newton().converged
+    assert compiled.speed() == pytest.approx(interpreted.speed(), rel=1e-9)
+    assert measure(compiled).shape.deform == pytest.approx(
+        measure(interpreted).shape.deform, rel=1e-6)
 
 
 @pytest.mark.slow
@@ -384,11 +405,12 @@ def test_square_continuation_remeshes(monkeypatch, seed_square):
 def test_simulate_square_cli_json(capsys):
     """The command line runs the square channel: one JSON line, the
     cell's volume kept, a small deformation (at the continuation's rigid
-    start, 1000 kPa: the continuation itself is tested above)"""
+    start, 1000 kPa, in a Newtonian medium: one Stokes solve; the
+    continuation and the power law are tested above)"""
     import json
     code = cli.main(["simulate", "--geometry", "square", "--radius", "3",
-                     "--emodulus", "1000", "--resolution", "coarse",
-                     "--json"])
+                     "--emodulus", "1000", "--viscosity", "15",
+                     "--resolution", "coarse", "--json"])
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 0 and len(out) == 1
     rec = json.loads(out[0])

@@ -8,6 +8,7 @@ of :mod:`.inflow`. Internal units as in the solver: µm, ms, Pa.
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 
 from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
@@ -22,11 +23,18 @@ from .spaces import mirror_penalty, pressure_freedofs, wall_slide_space
 logger = logging.getLogger(__name__)
 
 
+#: Environment variable that turns :data:`REALCOMPILE` off ("0")
+REALCOMPILE_ENV = "DCLAB_HYPERLUT_REALCOMPILE"
+
 #: Compile the forms to machine code (NGSolve's ``realcompile``) when a
 #: C++ compiler is on the PATH: the Jacobian's assembly takes 0.33 s
-#: instead of 1.13 s (coarse seed, 7381 dofs), for 20-25 s of compiling
-#: per model (measured); False: NGSolve's expression trees
-REALCOMPILE = shutil.which("c++") is not None or shutil.which("g++") is not None
+#: instead of 1.13 s (coarse seed, 7381 dofs), for 20-45 s of compiling
+#: per model (measured); False (or ``$DCLAB_HYPERLUT_REALCOMPILE=0``, as
+#: the test suite sets it: its coarse models assemble a few times each):
+#: NGSolve's expression trees, the same forms
+REALCOMPILE = (os.environ.get(REALCOMPILE_ENV, "1") != "0"
+               and (shutil.which("c++") is not None
+                    or shutil.which("g++") is not None))
 
 #: Extra quadrature order of the fluid and cell forms (the cylinder's is 2)
 BONUS_INTORDER = 2
