@@ -13,7 +13,8 @@ from dclab's own files, so that nothing of dclab is re-implemented:
   affected (it loads its own copies).
 
 Only submodules whose imports stay inside :const:`LIGHT` may be loaded
-this way.
+this way; where a dclab version's submodule imports more, it is taken
+from ``import dclab`` instead.
 """
 from __future__ import annotations
 
@@ -64,13 +65,17 @@ def submodule(name: str) -> types.ModuleType:
         raise ValueError(f"dclab.{name} is not a light submodule")
     if dclab_imported():
         return importlib.import_module(f"dclab.{name}")
-    folder = dclab_folder()
-    _placeholder(ALIAS, folder)
-    parts = name.split(".")
-    for i in range(1, len(parts)):
-        _placeholder(".".join([ALIAS, *parts[:i]]),
-                     folder.joinpath(*parts[:i]))
-    return importlib.import_module(f"{ALIAS}.{name}")
+    try:
+        folder = dclab_folder()
+        _placeholder(ALIAS, folder)
+        parts = name.split(".")
+        for i in range(1, len(parts)):
+            _placeholder(".".join([ALIAS, *parts[:i]]),
+                         folder.joinpath(*parts[:i]))
+        return importlib.import_module(f"{ALIAS}.{name}")
+    except ImportError:
+        # another dclab whose submodule imports more: dclab itself
+        return importlib.import_module(f"dclab.{name}")
 
 
 def version() -> str:

@@ -196,3 +196,24 @@ def test_convert_process_does_not_import_dclab(example, tmp_path):
     heavy = [m for m in imported if m.split(".")[0] in
              ("dclab", "scipy", "pandas")]
     assert heavy == []
+
+
+def test_light_submodule_falls_back_to_dclab(monkeypatch):
+    """a dclab whose light submodule cannot load on its own (it imports
+    more): the submodule comes from ``import dclab``, the same values"""
+    import importlib
+    import sys
+
+    from dclab_hyperlut import _dclab_light
+    real = importlib.import_module
+
+    def failing(name, *args):
+        if name.startswith(_dclab_light.ALIAS):
+            raise ImportError("imports beyond the light submodules")
+        return real(name, *args)
+
+    monkeypatch.setattr(_dclab_light, "dclab_imported", lambda: False)
+    monkeypatch.setattr(_dclab_light.importlib, "import_module", failing)
+    mod = _dclab_light.submodule("definitions")
+    assert mod is sys.modules["dclab.definitions"]
+    assert "setup" in mod.CFG_METADATA
