@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+from typing import Literal
 import warnings
 
 import numpy as np
@@ -22,6 +23,69 @@ from .dataset import resolve_settings
 
 #: Default isoelasticity levels [kPa]
 DEFAULT_LEVELS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0)
+
+#: Events above which a panel shows their density (hexbin), not points
+DENSITY_ABOVE = 3000
+
+#: Zoomed axes: the events' 0.5th to 99.5th percentiles, widened by this
+#: fraction of their span on each side
+ZOOM_MARGIN = 0.08
+
+#: Contour labels closer than this fraction of the axes' size to an
+#: axis are removed (they would sit on the frame)
+LABEL_CLEARANCE = 0.04
+
+Zoom = Literal["data", "table"]
+
+
+def data_limits(area: np.ndarray, deform: np.ndarray,
+                table_area: tuple[float, float],
+                table_deform: tuple[float, float]
+                ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Axis limits that show a measurement's events
+
+    The events' 0.5th to 99.5th percentiles (all of them for fewer than
+    200 events), widened by :const:`ZOOM_MARGIN`, kept within the
+    table's extent where the events are; the deformation axis starts at
+    0 when no event is negative and the events come within their span
+    of it.
+
+    Parameters
+    ----------
+    area, deform
+        The finite events [µm²], [-]
+    table_area, table_deform
+        The table's extent at the panel's conditions
+
+    Returns
+    -------
+    xlim, ylim
+    """
+    q = (0, 100) if area.size < 200 else (0.5, 99.5)
+    lo_a, hi_a = np.percentile(area, q)
+    lo_d, hi_d = np.percentile(deform, q)
+    span_a = max(hi_a - lo_a, 0.05 * max(abs(hi_a), 1.0))
+    span_d = max(hi_d - lo_d, 0.05 * max(abs(hi_d), 1e-3))
+    xlim = (max(lo_a - ZOOM_MARGIN * span_a, min(table_area[0], lo_a)),
+            min(hi_a + ZOOM_MARGIN * span_a, max(table_area[1], hi_a)))
+    y0 = lo_d - ZOOM_MARGIN * span_d
+    ylim = (0.0 if 0 <= lo_d <= span_d or y0 >= 0 and lo_d >= 0 else y0,
+            hi_d + ZOOM_MARGIN * span_d)
+    return xlim, ylim
+
+
+def _outside(a: np.ndarray, d: np.ndarray, xlim, ylim) -> int:
+    return int(np.count_nonzero((a < xlim[0]) | (a > xlim[1])
+                                | (d < ylim[0]) | (d > ylim[1])))
+
+
+def _drop_labels_at_the_frame(ax, texts) -> None:
+    """Remove contour labels that sit on (or beyond) the axes' frame"""
+    inv = ax.transAxes.inverted()
+    for text in texts:
+        x, y = inv.transform(ax.transData.transform(text.get_position()))
+        if min(x, y, 1 - x, 1 - y) < LABEL_CLEARANCE:
+            text.remove()
 
 
 def _pyplot():
@@ -66,21 +130,20 @@ def isoelastics(lut_data=None, channel_width: float | None = None,
     return area, y, grid.padded[1:-1, 1:-1].T * factor
 
 
-def plot(paths: list[str | os.PathLike] = (),
-         output: str | os.PathLike = "isoelastics.png",
-         lut_data: str | None = None,
-         levels: list[float] | None = None,
-         temperature: float | None = None,
-         visc_model: str | None = None) -> pathlib.Path:
-    """Write a PNG of a table's isoelasticity lines over measurements
+def figure(paths: list[str | os.PathLike] = (),
+           lut_data: str | None = None,
+           levels: list[float] | None = None,
+           temperature: float | None = None,
+           visc_model: str | None = None,
+           zoom: Zoom = "data"):
+    """A matplotlib figure of a table's isoelasticity lines over
+    measurements
 
     Parameters
     ----------
     paths
         .rtdc measurements to show (one panel each; none: one panel at
         the table's reference conditions)
-    output
-        PNG file
     lut_data
         Table (default :func:`dclab_hyperlut.default_lut`)
     levels
@@ -89,11 +152,16 @@ def plot(paths: list[str | os.PathLike] = (),
         Temperature [°C] for the viscosity (default: from each file)
     visc_model
         Viscosity model (default: buyukurganci-2022)
+    zoom
+        "data": each measurement's panel shows its events
+        (:func:`data_limits`; the legend says how many fall outside);
+        "table": the table's extent. A panel without events shows the
+        table's extent.
 
     Returns
     -------
-    output
-        The written file
+    figure
+        One panel per measurement; the legend lists the lines drawn
     """
     import dclab
     plt = _pyplot()
@@ -133,25 +201,45 @@ def plot(paths: list[str | os.PathLike] = (),
                              squeeze=False)
     cmap = plt.get_cmap("viridis")
     colors = [cmap(i / max(1, len(levels) - 1)) for i in range(len(levels))]
+    drawn = set()
     for ax, panel in zip(axes.flat, panels):
         area, deform, emod = isoelastics(
             lut_data, panel["channel_width"], panel["flow_rate"],
             panel["viscosity"])
+        inside = np.isfinite(emod)
+        table_area = (area.min(), area.max())
+        table_deform = (0.0, deform[inside.any(axis=1)].max() * 1.1)
+        xlim, ylim = table_area, table_deform
         if panel["area"] is not None:
             ok = np.isfinite(panel["area"]) & np.isfinite(panel["deform"])
             a, d = panel["area"][ok], panel["deform"][ok]
-            if a.size > 3000:
+            if zoom == "data" and a.size:
+                xlim, ylim = data_limits(a, d, table_area, table_deform)
+            outside = _outside(a, d, xlim, ylim)
+            label = f"events ({a.size}" + (
+                f", {outside} outside the axes)" if outside else ")")
+            if a.size > DENSITY_ABOVE:
                 ax.hexbin(a, d, gridsize=80, bins="log", mincnt=1,
-                          cmap="Greys", extent=(area.min(), area.max(),
-                                                0, deform.max() * 1.1))
+                          cmap="Greys", extent=(*xlim, *ylim))
+                ax.plot([], [], "s", color="0.3", label=label)
             else:
-                ax.plot(a, d, ".", color="0.4", ms=2, alpha=0.6,
-                        label=f"events ({a.size})")
+                size = 5 if a.size <= 300 else 3
+                ax.plot(a, d, "o", color="0.15", ms=size, alpha=0.75,
+                        mec="none", label=label, zorder=3)
         cs = ax.contour(area, deform, emod, levels=levels, colors=colors,
                         linewidths=1.2)
-        ax.clabel(cs, fmt="%g", fontsize=7)
-        ax.set_xlim(area.min(), area.max())
-        ax.set_ylim(0, deform.max() * 1.1)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        drawn |= {lev for lev, segs in zip(cs.levels, cs.allsegs)
+                  if any(_outside(seg[:, 0], seg[:, 1], xlim, ylim)
+                         < len(seg) for seg in segs if len(seg) > 1)}
+        # labels on a white ground, the lines not cut (a label removed
+        # at the frame leaves no gap)
+        texts = ax.clabel(cs, fmt="%g", fontsize=7, inline=False)
+        for text in texts:
+            text.set_bbox({"facecolor": "white", "edgecolor": "none",
+                           "pad": 0.6, "alpha": 0.85})
+        _drop_labels_at_the_frame(ax, texts)
         ax.set_xlabel("Area [µm²]")
         ax.set_ylabel("Deformation, pixelation-corrected [-]"
                       if panel["area"] is not None else "Deformation [-]")
@@ -159,16 +247,38 @@ def plot(paths: list[str | os.PathLike] = (),
                      f"{panel['channel_width']:g} µm, "
                      f"{panel['flow_rate']:g} µL/s, "
                      f"{panel['viscosity']:.2f} mPa s", fontsize=9)
-        if panel["area"] is not None and panel["area"].size <= 3000:
+        if panel["area"] is not None:
             ax.legend(fontsize=7, loc="upper left")
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
+    # the lines drawn in some panel (a level outside the table has none)
     handles = [plt.Line2D([], [], color=col, label=f"E = {lev:g} kPa")
-               for lev, col in zip(levels, colors)]
+               for lev, col in zip(levels, colors) if lev in drawn]
     fig.legend(handles=handles, loc="center right", fontsize=8,
                title="isoelastics", title_fontsize=8)
     fig.tight_layout(rect=(0, 0, 1 - 1.3 / fig.get_figwidth(), 1))
+    return fig
+
+
+def plot(paths: list[str | os.PathLike] = (),
+         output: str | os.PathLike = "isoelastics.png",
+         lut_data: str | None = None,
+         levels: list[float] | None = None,
+         temperature: float | None = None,
+         visc_model: str | None = None,
+         zoom: Zoom = "data") -> pathlib.Path:
+    """Write a PNG of a table's isoelasticity lines over measurements
+
+    Parameters are those of :func:`figure`, and `output`, the PNG file.
+
+    Returns
+    -------
+    output
+        The written file
+    """
+    fig = figure(paths, lut_data=lut_data, levels=levels,
+                 temperature=temperature, visc_model=visc_model, zoom=zoom)
     output = pathlib.Path(output)
     fig.savefig(output, dpi=150)
-    plt.close(fig)
+    _pyplot().close(fig)
     return output

@@ -7,7 +7,8 @@ pytest.importorskip("matplotlib")
 import dclab_hyperlut as dh  # noqa: E402
 from dclab_hyperlut import cli  # noqa: E402
 from dclab_hyperlut.example import write_example_rtdc  # noqa: E402
-from dclab_hyperlut.plot import isoelastics, plot  # noqa: E402
+from dclab_hyperlut.plot import (data_limits, figure,  # noqa: E402
+                                 isoelastics, plot)
 
 
 def test_isoelastics_follow_mietke_scaling():
@@ -45,3 +46,59 @@ def test_plot_bad_input(tmp_path, capsys):
     bad.write_text("junk")
     assert cli.main(["plot", str(bad), "-o", str(tmp_path / "x.png")]) == 1
     assert "ERROR" in capsys.readouterr().err
+
+
+def _events_outside(ax, a, d) -> int:
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    return int(np.count_nonzero((a < x0) | (a > x1) | (d < y0) | (d > y1)))
+
+
+def test_data_limits_show_the_events():
+    """few events: all inside; many: at most 1 % outside; negative
+    deformations shown; the deformation axis from 0 for events near it"""
+    rng = np.random.default_rng(0)
+    table = ((20.0, 280.0), (0.0, 0.1))
+    a, d = rng.uniform(150, 200, 20), rng.uniform(-0.001, 0.004, 20)
+    (x0, x1), (y0, y1) = data_limits(a, d, *table)
+    assert x0 < a.min() and x1 > a.max() and y0 < d.min() < 0 < d.max() < y1
+    assert x1 - x0 < 0.5 * (table[0][1] - table[0][0])  # zoomed
+    a = rng.lognormal(4.5, 0.3, 10000)
+    d = rng.lognormal(-4.5, 0.5, 10000)
+    (x0, x1), (y0, y1) = data_limits(a, d, *table)
+    outside = (a < x0) | (a > x1) | (d < y0) | (d > y1)
+    assert 0 < outside.mean() <= 0.01
+    assert y0 == 0.0
+
+
+def test_figure_zooms_to_the_events_and_lists_the_lines_drawn(tmp_path):
+    """a 13-event measurement: every event inside its panel (zoom
+    "data"), which is smaller than the table's; the table's panel lists
+    only the lines it draws; zoom "table" counts the events outside"""
+    import dclab
+    import matplotlib.pyplot as plt
+    path = write_example_rtdc(tmp_path / "m.rtdc", size=13, seed=5)
+    with dclab.new_dataset(path) as ds:
+        a = np.asarray(ds["area_um"])
+        d = np.asarray(ds["deform"]) - dh.pxcorr.corr_deform_with_area_um(
+            a, ds.config["imaging"]["pixel size"])
+    fig = figure([path])
+    ax = fig.axes[0]
+    assert _events_outside(ax, a, d) == 0
+    assert ax.get_legend().get_texts()[0].get_text() == "events (13)"
+    table_fig = figure([], levels=[0.1, 1.0, 2.0])
+    tab = table_fig.axes[0]
+    assert np.ptp(ax.get_xlim()) < np.ptp(tab.get_xlim())
+    # 0.1 kPa lies outside HE-3D-FEM-22: not drawn, not listed
+    names = [t.get_text() for t in table_fig.legends[0].get_texts()]
+    assert names == ["E = 1 kPa", "E = 2 kPa"]
+    # no contour label on the frame
+    for text in tab.texts:
+        x, y = tab.transAxes.inverted().transform(
+            tab.transData.transform(text.get_position()))
+        assert min(x, y, 1 - x, 1 - y) >= 0.04
+    wide = figure([path], zoom="table")
+    n = _events_outside(wide.axes[0], a, d)
+    label = wide.axes[0].get_legend().get_texts()[0].get_text()
+    assert label == (f"events (13, {n} outside the axes)" if n
+                     else "events (13)")
+    plt.close("all")

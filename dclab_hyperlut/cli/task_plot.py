@@ -23,6 +23,9 @@ def add_parser(subparsers) -> None:
                     help="temperature [degC] (default: from each file)")
     ap.add_argument("--viscosity-model", default=None,
                     choices=["buyukurganci-2022", "herold-2017"])
+    ap.add_argument("--zoom", choices=["data", "table"], default="data",
+                    help="axes of a measurement's panel: its events "
+                         "(default) or the table's extent")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     ap.set_defaults(run=run)
 
@@ -33,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         out = plot(args.paths, output=args.output, lut_data=args.lut,
                    levels=args.levels, temperature=args.temperature,
-                   visc_model=args.viscosity_model)
+                   visc_model=args.viscosity_model, zoom=args.zoom)
     except Exception as exc:
         if args.debug:
             raise
