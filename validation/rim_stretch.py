@@ -1,13 +1,22 @@
 """How far the seed cell's surface is compressed at its rear rim, on the
-first mesh (docs/validation-square.md)
+first mesh (docs/validation-square.md, docs/validation-cylinder.md)
 
-Steps the seed cell (r = 7.82 um, default scene, square channel) from
-the stiff start through the given moduli on its first mesh (Newton's
-method, no remeshing: the stress-free sphere is the mesh) and prints,
-per modulus, D and the smallest principal stretch in the cell's
-surface, found on a grid of material points just inside the sphere
-(polar angle from the flow direction 60-175 degrees, azimuth 0-45
-degrees), with its place and its meridional and hoop parts.
+Steps the seed cell (r = 7.82 um, default scene, square channel or
+cylinder) from the stiff start through the given moduli on its first
+mesh (Newton's method, no remeshing: the stress-free sphere is the mesh)
+and prints, per modulus, D and the smallest principal stretch in the
+cell's surface, found on a grid of material points just inside the
+sphere (polar angle from the flow direction 60-175 degrees, azimuth
+0-45 degrees in the square channel), with its place and its meridional
+and hoop parts.
+
+In the square channel the stretches are those of the deformation
+gradient restricted to the sphere's tangent plane. In the cylinder
+(axisymmetric, the meridian plane: x axial, y radial) the meridional
+and hoop directions are principal: the meridional stretch is
+``|F t|`` (``F = I + grad d`` in the meridian plane, t the sphere's
+meridional unit tangent) and the hoop stretch ``(R + d_r) / R`` (R the
+material point's distance from the axis).
 
 An incompressible neo-Hookean surface under plane-strain compression
 creases at a stretch of about 0.65 (Hong, Zhao and Suo 2009, Appl. Phys.
@@ -17,6 +26,8 @@ Usage::
 
     OPENBLAS_NUM_THREADS=1 python validation/rim_stretch.py \\
         --resolution coarse --emoduli 5 3 2.5 2.2
+    OPENBLAS_NUM_THREADS=1 python validation/rim_stretch.py \\
+        --geometry cylinder --resolution coarse --emoduli 5 3 2 1.5
 """
 from __future__ import annotations
 
@@ -37,6 +48,9 @@ def material_points(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     """Material points of the first mesh's cell on a grid in polar angle
     and azimuth [degrees], at `depth` times the radius
 
+    On an axisymmetric (2D) mesh the points lie in the meridian plane,
+    which is the plane of azimuth 0; pass ``azimuth=[0.0]`` there.
+
     Returns
     -------
     theta, phi
@@ -52,12 +66,48 @@ def material_points(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     normal = np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
                               np.sin(th) * np.sin(az)])
     pts = depth * model.scene.radius * normal
+    if model.mesh.dim == 2:
+        if np.any(az != 0):
+            raise ValueError("the meridian plane has azimuth 0 only")
+        return th, az, normal, model.mesh(pts[:, 0], pts[:, 1])
     return th, az, normal, model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
+
+
+def surface_metric(model, th, az, normal, mp, depth=DEPTH) -> np.ndarray:
+    """The right Cauchy-Green tensor restricted to the sphere's tangent
+    plane, in the basis (meridional, hoop), at the material points of
+    :func:`material_points` (of the same `depth`)
+
+    Returns
+    -------
+    C
+        (N, 2, 2); diagonal on an axisymmetric mesh, whose meridional
+        and hoop directions are principal
+    """
+    import ngsolve as ng
+    d = model.gf.components[2]
+    if model.mesh.dim == 2:
+        tangent = np.column_stack([-np.sin(th), np.cos(th)])
+        F = np.asarray((ng.Id(2) + ng.Grad(d))(mp)).reshape(-1, 2, 2)
+        merid = np.linalg.norm(np.einsum("kij,kj->ki", F, tangent), axis=1)
+        R = depth * model.scene.radius * normal[:, 1]
+        hoop = (R + np.asarray(d(mp)).reshape(-1, 2)[:, 1]) / R
+        C = np.zeros((len(th), 2, 2))
+        C[:, 0, 0], C[:, 1, 1] = merid**2, hoop**2
+        return C
+    merid = np.column_stack([-np.sin(th), np.cos(th) * np.cos(az),
+                             np.cos(th) * np.sin(az)])
+    hoop = np.cross(normal, merid)
+    Fv = np.asarray((ng.Id(3) + ng.Grad(d))(mp)).reshape(-1, 3, 3)
+    basis = np.stack([merid, hoop], axis=2)
+    FB = np.einsum("kij,kjl->kil", Fv, basis)
+    return np.einsum("kil,kim->klm", FB, FB)
 
 
 def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     """Smallest in-surface principal stretch and the meridional and hoop
-    stretches at material points of the first mesh's cell
+    stretches at material points of the first mesh's cell (on an
+    axisymmetric mesh in the meridian plane, whatever `azimuth`)
 
     Returns
     -------
@@ -66,18 +116,12 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
     smallest, meridional, hoop
         Stretches at the points
     """
-    import ngsolve as ng
     if model.reference_map is not None:
         raise ValueError("the first mesh only (the mesh is the sphere)")
+    if model.mesh.dim == 2:
+        azimuth = [0.0]
     th, az, normal, mp = material_points(model, polar, azimuth, depth)
-    merid = np.column_stack([-np.sin(th), np.cos(th) * np.cos(az),
-                             np.cos(th) * np.sin(az)])
-    hoop = np.cross(normal, merid)
-    F = ng.Id(3) + ng.Grad(model.gf.components[2])
-    Fv = np.asarray(F(mp)).reshape(-1, 3, 3)
-    basis = np.stack([merid, hoop], axis=2)
-    FB = np.einsum("kij,kjl->kil", Fv, basis)
-    C = np.einsum("kil,kim->klm", FB, FB)
+    C = surface_metric(model, th, az, normal, mp, depth)
     smallest = np.sqrt(np.linalg.eigvalsh(C)[:, 0])
     return (np.degrees(th), np.degrees(az), smallest,
             np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
@@ -106,25 +150,47 @@ def add_surface_tension(model, tension: float) -> None:
         definedon=model.mesh.Boundaries("interface")))
 
 
+def first_mesh_model(scene, cell: float | None = None):
+    """The model of `scene` ("square" or "cylinder") on its first mesh,
+    with the preset's sizes or the cell's element size `cell` times its
+    radius"""
+    import dataclasses
+    if scene.geometry == "cylinder":
+        from dclab_hyperlut.solver.cylinder.mesh import MeshSpec
+        from dclab_hyperlut.solver.cylinder.model import AxisymmetricFSI
+        Spec, Model = MeshSpec, AxisymmetricFSI
+    else:
+        from dclab_hyperlut.solver.square.mesh import MeshSpec3D
+        from dclab_hyperlut.solver.square.model import SquareFSI
+        Spec, Model = MeshSpec3D, SquareFSI
+    # the square's half width is its scene's channel radius
+    spec = Spec.from_preset(scene.channel_radius, scene.radius,
+                            scene.resolution)
+    if cell is not None:
+        spec = dataclasses.replace(spec, h_cell=cell * scene.radius)
+    return Model(scene, spec=spec)
+
+
 def first_mesh_states(description: str, emoduli: list[float],
-                      surface_tension: bool = False):
+                      surface_tension: bool = False,
+                      geometries: tuple[str, ...] = ("square",)):
     """The seed cell's converged states on its first mesh, stiff to soft
 
     Parses ``--resolution``, ``--radius``, ``--cell`` (the cell's element
     size over its radius instead of the preset's) and ``--emoduli``
-    (default `emoduli`), and with `surface_tension` also
-    ``--surface-tension`` [mN/m] (:func:`add_surface_tension`), solves
-    the stiff start, then steps through the moduli
+    (default `emoduli`), with more than one of `geometries` also
+    ``--geometry`` (default the first), and with `surface_tension` also
+    ``--surface-tension`` [mN/m] (:func:`add_surface_tension`, square
+    channel), solves the stiff start, then steps through the moduli
     with Newton's method and yields ``(E, model)`` for each converged
     state; the first one that does not converge gets a table row and
     ends it.
     """
-    import dataclasses
-
     from dclab_hyperlut.solver.core.scene import Scene
-    from dclab_hyperlut.solver.square.mesh import MeshSpec3D
-    from dclab_hyperlut.solver.square.model import SquareFSI
     ap = argparse.ArgumentParser(description=description)
+    if len(geometries) > 1:
+        ap.add_argument("--geometry", choices=geometries,
+                        default=geometries[0])
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
     ap.add_argument("--cell", type=float, default=None,
@@ -134,16 +200,14 @@ def first_mesh_states(description: str, emoduli: list[float],
         ap.add_argument("--surface-tension", type=float, default=0.0,
                         help="tension of the cell's surface [mN/m]")
     args = ap.parse_args()
-    scene = Scene(geometry="square", resolution=args.resolution,
-                  radius=args.radius)
-    spec = MeshSpec3D.from_preset(scene.channel_width / 2, scene.radius,
-                                  scene.resolution)
-    if args.cell is not None:
-        spec = dataclasses.replace(spec, h_cell=args.cell * scene.radius)
-    print(f"cell element size {spec.h_cell:.3f} um, wall "
-          f"{spec.h_wall:.3f} um", flush=True)
-    model = SquareFSI(scene, spec=spec)
+    scene = Scene(geometry=getattr(args, "geometry", geometries[0]),
+                  resolution=args.resolution, radius=args.radius)
+    model = first_mesh_model(scene, args.cell)
+    print(f"cell element size {model.spec.h_cell:.3f} um, wall "
+          f"{model.spec.h_wall:.3f} um", flush=True)
     if surface_tension and args.surface_tension:
+        if scene.geometry != "square":
+            raise SystemExit("--surface-tension: the square channel only")
         add_surface_tension(model, args.surface_tension)
     if not model.stiff_start().converged:
         raise SystemExit("the stiff start did not converge")
@@ -157,15 +221,16 @@ def first_mesh_states(description: str, emoduli: list[float],
 
 
 def main() -> None:
-    from dclab_hyperlut.solver.square.shape import measure
-    states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.5, 2.2])
+    from dclab_hyperlut.solver.core.geometry import measure
+    states = first_mesh_states(__doc__.splitlines()[0], [5, 3, 2.5, 2.2],
+                               geometries=("square", "cylinder"))
     print("| E [kPa] | D | smallest stretch | polar [deg] | azimuth [deg] "
           "| meridional | hoop | min fluid J |")
     print("|---|---|---|---|---|---|---|---|")
     for emod, model in states:
         polar, az, smallest, merid, hoop = surface_stretches(model)
         k = int(np.argmin(smallest))
-        print(f"| {emod:g} | {measure(model).shape.deform:.4f} | "
+        print(f"| {emod:g} | {measure(model).deform:.4f} | "
               f"{smallest[k]:.3f} | {polar[k]:.0f} | {az[k]:.0f} | "
               f"{merid[k]:.3f} | {hoop[k]:.3f} | "
               f"{model.min_jacobian():.2f} |", flush=True)
