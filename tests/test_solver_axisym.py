@@ -660,3 +660,44 @@ def test_surface_stresses_of_a_rigid_sphere():
     assert st.shear[equator] < 0
     assert abs(st.shear[equator]) == pytest.approx(st.peak_shear, rel=0.05)
     assert st.peak_pressure > 0
+
+
+def test_rim_stretch_in_the_cylinder():
+    """validation/rim_stretch.py in the cylinder: stretches of 1 on the
+    stress-free sphere, close to 1 at 30 kPa; the hoop stretch is
+    (R + d_r) / R and the meridional one the deformed meridian's length
+    per reference length (central differences of the deformed position),
+    at a point evaluated here on its own"""
+    import importlib.util
+    import pathlib
+    path = (pathlib.Path(__file__).resolve().parents[1] / "validation"
+            / "rim_stretch.py")
+    spec = importlib.util.spec_from_file_location("rim_stretch", path)
+    rim = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rim)
+    scene = Scene(radius=7.82, resolution="coarse")
+    sphere = rim.surface_stretches(AxisymmetricFSI(scene))
+    assert sphere[2] == pytest.approx(np.ones(116), rel=1e-14)
+    model = continued_model(scene, [30])
+    polar, azimuth, smallest, merid, hoop = rim.surface_stretches(model)
+    assert len(polar) == 116 and np.all(azimuth == 0)
+    assert smallest == pytest.approx(np.minimum(merid, hoop), rel=1e-12)
+    # measured: 0.984 (meridional, polar 125 deg) to 1.003
+    assert np.all(np.abs(smallest - 1) < 0.03)
+    assert np.min(smallest) < 0.99  # deformed
+    d = model.gf.components[2]
+    rho = rim.DEPTH * scene.radius
+
+    def deformed(theta):
+        X = rho * np.array([np.cos(theta), np.sin(theta)])
+        return X + np.asarray(d(model.mesh(*X))), X
+
+    k = int(np.argmin(np.abs(polar - 120)))
+    theta = np.radians(polar[k])
+    x, X = deformed(theta)
+    assert hoop[k] == pytest.approx(x[1] / X[1], rel=1e-12)
+    step = 1e-5
+    tangent = (deformed(theta + step)[0] - deformed(theta - step)[0]) / (
+        2 * step * rho)
+    # measured: 6e-12 (the step's truncation and round-off)
+    assert merid[k] == pytest.approx(np.linalg.norm(tangent), abs=1e-9)
