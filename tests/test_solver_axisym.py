@@ -638,7 +638,9 @@ def test_largest_corner_beyond_the_reference():
     *_, last = solver_run.continuation(scene, [1.129, 1.035, 0.992, 0.951])
     assert last.converged, last.reason
     assert last.volume == pytest.approx(4 / 3 * np.pi * 9.61**3, rel=1e-3)
-    assert last_ref.deform == pytest.approx(rec[1], rel=0.015)
+    # softer than the reference's softest run of this radius (0.992 kPa,
+    # D 0.1076 at 335.20 um^2): a larger deformation
+    assert last.deform > 0.1076
 
 
 def test_surface_stresses_of_a_rigid_sphere():
