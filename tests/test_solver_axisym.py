@@ -665,21 +665,15 @@ def test_surface_stresses_of_a_rigid_sphere():
 
 
 def test_rim_stretch_in_the_cylinder():
-    """validation/rim_stretch.py in the cylinder: stretches of 1 on the
+    """The in-surface stretch in the cylinder: stretches of 1 on the
     stress-free sphere, close to 1 at 30 kPa; the hoop stretch is
     (R + d_r) / R and the meridional one the deformed meridian's length
     per reference length (central differences of the deformed position),
     at a point evaluated here on its own"""
-    import importlib.util
-    import pathlib
-    path = (pathlib.Path(__file__).resolve().parents[1] / "validation"
-            / "rim_stretch.py")
-    spec = importlib.util.spec_from_file_location("rim_stretch", path)
-    rim = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rim)
+    from dclab_hyperlut.solver.core import surface_stretch as rim
     scene = Scene(radius=7.82, resolution="coarse")
     sphere = rim.surface_stretches(AxisymmetricFSI(scene))
-    assert sphere[2] == pytest.approx(np.ones(116), rel=1e-14)
+    assert sphere.smallest == pytest.approx(np.ones(116), rel=1e-14)
     model = continued_model(scene, [30])
     polar, azimuth, smallest, merid, hoop = rim.surface_stretches(model)
     assert len(polar) == 116 and np.all(azimuth == 0)

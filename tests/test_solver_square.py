@@ -460,3 +460,27 @@ def test_wall_sizes_follow_the_gap(domain):
     # a small cell (the gap's size is the cell's) needs no points
     small = MeshSpec3D.from_preset(10.0, 3.0, "medium")
     assert len(wall_sizes(small, domain)) == 0
+
+
+def test_surface_stretches_of_prescribed_displacements():
+    """The square channel's in-surface stretch on the first mesh against
+    analytical values: 1 on the stress-free sphere, a for a uniform
+    dilation by a, and for an axial compression by c the meridional
+    stretch sqrt((c sin th)^2 + cos^2 th) with the hoop stretch 1"""
+    from dclab_hyperlut.solver.core.surface_stretch import surface_stretches
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    model = SquareFSI(Scene(geometry="square", resolution="coarse"))
+    st = surface_stretches(model)
+    assert st.smallest == pytest.approx(1.0, abs=1e-12)
+    d = model.gf.components[2]
+    d.Set(ng.CF((0.1 * ng.x, 0.1 * ng.y, 0.1 * ng.z)))
+    st = surface_stretches(model)
+    assert st.smallest == pytest.approx(1.1, abs=1e-12)
+    d.Set(ng.CF((-0.2 * ng.x, 0, 0)))
+    st = surface_stretches(model)
+    th = np.radians(st.polar)
+    assert st.meridional == pytest.approx(
+        np.sqrt((0.8 * np.sin(th))**2 + np.cos(th)**2), abs=1e-12)
+    assert st.hoop == pytest.approx(1.0, abs=1e-12)
+    assert st.smallest == pytest.approx(np.minimum(st.meridional, 1.0),
+                                        abs=1e-12)

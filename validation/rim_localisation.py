@@ -40,7 +40,9 @@ Usage::
 from __future__ import annotations
 
 import numpy as np
-from rim_stretch import first_mesh_states, material_points
+from rim_stretch import first_mesh_states
+
+from dclab_hyperlut.solver.square.surface_stretch import material_points
 
 #: Polar angles of the outline's material points [degrees]
 POLAR = np.linspace(60, 178, 1181)

@@ -10,17 +10,8 @@ sphere (polar angle from the flow direction 60-175 degrees, azimuth
 0-45 degrees in the square channel), with its place and its meridional
 and hoop parts.
 
-In the square channel the stretches are those of the deformation
-gradient restricted to the sphere's tangent plane. In the cylinder
-(axisymmetric, the meridian plane: x axial, y radial) the meridional
-and hoop directions are principal: the meridional stretch is
-``|F t|`` (``F = I + grad d`` in the meridian plane, t the sphere's
-meridional unit tangent) and the hoop stretch ``(R + d_r) / R`` (R the
-material point's distance from the axis).
-
-An incompressible neo-Hookean surface under plane-strain compression
-creases at a stretch of about 0.65 (Hong, Zhao and Suo 2009, Appl. Phys.
-Lett. 95, 111901) and wrinkles at 0.544 (Biot 1963).
+The stretches and their definitions per geometry:
+:mod:`dclab_hyperlut.solver.core.surface_stretch`.
 
 Usage::
 
@@ -35,96 +26,9 @@ import argparse
 
 import numpy as np
 
+from dclab_hyperlut.solver.core.surface_stretch import surface_stretches
+
 SEED_RADIUS = 7.82  # [um]
-
-#: Material points of the stretch search: polar angle from +x and
-#: azimuth [degrees], and the depth as a fraction of the radius
-POLAR = np.linspace(60, 175, 116)
-AZIMUTH = np.linspace(0, 45, 10)
-DEPTH = 0.995
-
-
-def material_points(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
-    """Material points of the first mesh's cell on a grid in polar angle
-    and azimuth [degrees], at `depth` times the radius
-
-    On an axisymmetric (2D) mesh the points lie in the meridian plane,
-    which is the plane of azimuth 0; pass ``azimuth=[0.0]`` there.
-
-    Returns
-    -------
-    theta, phi
-        The points' angles [rad], flattened
-    normal
-        Unit vectors (N, 3) from the centre to the points
-    mapped
-        The points mapped into the mesh (for evaluating fields)
-    """
-    th, az = np.meshgrid(np.radians(polar), np.radians(azimuth),
-                         indexing="ij")
-    th, az = th.ravel(), az.ravel()
-    normal = np.column_stack([np.cos(th), np.sin(th) * np.cos(az),
-                              np.sin(th) * np.sin(az)])
-    pts = depth * model.scene.radius * normal
-    if model.mesh.dim == 2:
-        if np.any(az != 0):
-            raise ValueError("the meridian plane has azimuth 0 only")
-        return th, az, normal, model.mesh(pts[:, 0], pts[:, 1])
-    return th, az, normal, model.mesh(pts[:, 0], pts[:, 1], pts[:, 2])
-
-
-def surface_metric(model, th, az, normal, mp, depth=DEPTH) -> np.ndarray:
-    """The right Cauchy-Green tensor restricted to the sphere's tangent
-    plane, in the basis (meridional, hoop), at the material points of
-    :func:`material_points` (of the same `depth`)
-
-    Returns
-    -------
-    C
-        (N, 2, 2); diagonal on an axisymmetric mesh, whose meridional
-        and hoop directions are principal
-    """
-    import ngsolve as ng
-    d = model.gf.components[2]
-    if model.mesh.dim == 2:
-        tangent = np.column_stack([-np.sin(th), np.cos(th)])
-        F = np.asarray((ng.Id(2) + ng.Grad(d))(mp)).reshape(-1, 2, 2)
-        merid = np.linalg.norm(np.einsum("kij,kj->ki", F, tangent), axis=1)
-        R = depth * model.scene.radius * normal[:, 1]
-        hoop = (R + np.asarray(d(mp)).reshape(-1, 2)[:, 1]) / R
-        C = np.zeros((len(th), 2, 2))
-        C[:, 0, 0], C[:, 1, 1] = merid**2, hoop**2
-        return C
-    merid = np.column_stack([-np.sin(th), np.cos(th) * np.cos(az),
-                             np.cos(th) * np.sin(az)])
-    hoop = np.cross(normal, merid)
-    Fv = np.asarray((ng.Id(3) + ng.Grad(d))(mp)).reshape(-1, 3, 3)
-    basis = np.stack([merid, hoop], axis=2)
-    FB = np.einsum("kij,kjl->kil", Fv, basis)
-    return np.einsum("kil,kim->klm", FB, FB)
-
-
-def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH, depth=DEPTH):
-    """Smallest in-surface principal stretch and the meridional and hoop
-    stretches at material points of the first mesh's cell (on an
-    axisymmetric mesh in the meridian plane, whatever `azimuth`)
-
-    Returns
-    -------
-    polar, azimuth
-        The points' angles [degrees], flattened
-    smallest, meridional, hoop
-        Stretches at the points
-    """
-    if model.reference_map is not None:
-        raise ValueError("the first mesh only (the mesh is the sphere)")
-    if model.mesh.dim == 2:
-        azimuth = [0.0]
-    th, az, normal, mp = material_points(model, polar, azimuth, depth)
-    C = surface_metric(model, th, az, normal, mp, depth)
-    smallest = np.sqrt(np.linalg.eigvalsh(C)[:, 0])
-    return (np.degrees(th), np.degrees(az), smallest,
-            np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
 
 
 def add_surface_tension(model, tension: float) -> None:

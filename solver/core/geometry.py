@@ -3,8 +3,8 @@
 Each channel geometry (the subpackages ``cylinder`` and ``square``)
 provides a :class:`Geometry` in its module ``geometry``: how to build the
 steady model of a scene, which remeshings to try when its fluid mesh
-degrades, how to measure the cell's shape and its surface stresses, and
-which of its model choices a run records.
+degrades, how to measure the cell's shape, its surface stresses and its
+in-surface stretch, and which of its model choices a run records.
 """
 from __future__ import annotations
 
@@ -41,6 +41,12 @@ class Geometry(Protocol):
     def surface_stresses(self, model) -> StressPeaks | None:
         """Peak pressure and shear of the fluid on the cell's surface, or
         None where the geometry cannot measure them on this mesh"""
+
+    def surface_metric(self, model, polar, azimuth, depth: float):
+        """The right Cauchy-Green tensor restricted to the stress-free
+        sphere's tangent plane at material points (first mesh; see
+        :mod:`.surface_stretch`): their angles [rad] and C (N, 2, 2) in
+        the basis (meridional, hoop)"""
 
 
 def geometry_for(scene: Scene) -> Geometry:

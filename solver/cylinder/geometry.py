@@ -14,6 +14,7 @@ from .model import AxisymmetricFSI
 from .remesh_fluid import edge_turns
 from .shape import measure
 from .surface_stress import surface_stresses
+from .surface_stretch import surface_metric
 
 logger = logging.getLogger(__name__)
 
@@ -49,6 +50,9 @@ class Cylinder:
 
     def surface_stresses(self, model) -> StressPeaks:
         return surface_stresses(model)
+
+    def surface_metric(self, model, polar, azimuth, depth: float):
+        return surface_metric(model, polar, azimuth, depth)
 
 
 GEOMETRY = Cylinder()

@@ -10,6 +10,7 @@ from .model import SquareFSI
 from .remesh import remesh_fluid as fluid_remeshing
 from .shape import measure
 from .surface_stress import surface_stresses
+from .surface_stretch import surface_metric
 
 
 class Square:
@@ -41,6 +42,9 @@ class Square:
         if model.reference_map is not None:
             return None
         return surface_stresses(model)
+
+    def surface_metric(self, model, polar, azimuth, depth: float):
+        return surface_metric(model, polar, azimuth, depth)
 
 
 GEOMETRY = Square()
