@@ -71,9 +71,8 @@ class CellTriangles:
     transforms: npt.NDArray
     values: npt.NDArray
 
-    #: Names of the arrays (for storing them)
-    ARRAYS = ("cells", "start", "triangles", "vertices", "transforms",
-              "values")
+    #: Names of the arrays a cache stores (the values are the table's)
+    STORED = ("cells", "start", "triangles", "vertices", "transforms")
 
     def evaluate(self, xn: npt.NDArray, yn: npt.NDArray,
                  cells: npt.NDArray) -> npt.NDArray:

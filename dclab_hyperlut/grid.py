@@ -87,10 +87,10 @@ class RegularGrid:
     #: Normalisation of the exact interpolant (dclab's axis maxima)
     x_norm: float
     y_norm: float
-    #: The table's normalised points (n, 2) and values (n,)
+    #: The table's normalised points (n, 2)
     points: npt.NDArray = field(repr=False)
-    values: npt.NDArray = field(repr=False)
-    #: The exact interpolant's triangles in the marked cells
+    #: The exact interpolant's triangles in the marked cells, with the
+    #: table's values at its points
     marked: CellTriangles = field(repr=False)
 
     @cached_property
@@ -98,7 +98,7 @@ class RegularGrid:
         """Exact piecewise linear interpolant in normalised coordinates
         (SciPy's, built on first use)"""
         from scipy.interpolate import LinearNDInterpolator
-        return LinearNDInterpolator(self.points, self.values)
+        return LinearNDInterpolator(self.points, self.marked.values)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -254,7 +254,7 @@ def build_grid(x: npt.ArrayLike, y: npt.ArrayLike, z: npt.ArrayLike,
                        exact_cells=marked,
                        coefficients=coef.reshape(-1, 4).astype(np.float32),
                        x_norm=float(x_norm), y_norm=float(y_norm),
-                       points=exact.points, values=z.copy(),
+                       points=exact.points,
                        marked=cell_triangles(exact.tri, z, marked,
                                              to_cells))
     grid.__dict__["exact"] = exact  # built already (cached_property)

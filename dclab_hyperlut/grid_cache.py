@@ -85,8 +85,9 @@ def load_cached(path: pathlib.Path, key: str, x: npt.NDArray,
                 return None
             fields = {name: float(npz[name]) for name in _SCALARS}
             fields.update({name: npz[name] for name in _ARRAYS})
-            marked = CellTriangles(**{name: npz[_MARKED + name]
-                                      for name in CellTriangles.ARRAYS})
+            marked = CellTriangles(
+                values=z, **{name: npz[_MARKED + name]
+                             for name in CellTriangles.STORED})
             y_axis = str(npz["y_axis"])
     except FileNotFoundError:
         return None
@@ -97,11 +98,9 @@ def load_cached(path: pathlib.Path, key: str, x: npt.NDArray,
              and fields["coefficients"].shape == (padded.size, 4))
     if not nodes or y_axis not in ("linear", "log"):
         return None
-    if not np.array_equal(marked.values, z):
-        return None
     points = np.column_stack([x / fields["x_norm"], y / fields["y_norm"]])
-    return RegularGrid(y_axis=y_axis, points=points, values=marked.values,
-                       marked=marked, **fields)
+    return RegularGrid(y_axis=y_axis, points=points, marked=marked,
+                       **fields)
 
 
 def store(grid: RegularGrid, folder: pathlib.Path, key: str) -> bool:
@@ -117,7 +116,7 @@ def store(grid: RegularGrid, folder: pathlib.Path, key: str) -> bool:
                         for name in _SCALARS},
                      **{name: getattr(grid, name) for name in _ARRAYS},
                      **{_MARKED + name: getattr(grid.marked, name)
-                        for name in CellTriangles.ARRAYS})
+                        for name in CellTriangles.STORED})
         os.replace(tmp, folder / _file_name(key))
         tmp = None
     except OSError:
