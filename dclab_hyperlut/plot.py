@@ -39,14 +39,13 @@ Zoom = Literal["data", "table"]
 
 
 def data_limits(area: np.ndarray, deform: np.ndarray,
-                table_area: tuple[float, float],
-                table_deform: tuple[float, float]
+                table_area: tuple[float, float]
                 ) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits that show a measurement's events
 
     The events' 0.5th to 99.5th percentiles (all of them for fewer than
-    200 events), widened by :const:`ZOOM_MARGIN`, kept within the
-    table's extent where the events are; the deformation axis starts at
+    200 events), widened by :const:`ZOOM_MARGIN`, the area kept within
+    the table's range where the events are; the deformation axis starts at
     0 when no event is negative and the events come within their span
     of it.
 
@@ -54,8 +53,8 @@ def data_limits(area: np.ndarray, deform: np.ndarray,
     ----------
     area, deform
         The finite events [µm²], [-]
-    table_area, table_deform
-        The table's extent at the panel's conditions
+    table_area
+        The table's area range at the panel's conditions [µm²]
 
     Returns
     -------
@@ -214,7 +213,7 @@ def figure(paths: list[str | os.PathLike] = (),
             ok = np.isfinite(panel["area"]) & np.isfinite(panel["deform"])
             a, d = panel["area"][ok], panel["deform"][ok]
             if zoom == "data" and a.size:
-                xlim, ylim = data_limits(a, d, table_area, table_deform)
+                xlim, ylim = data_limits(a, d, table_area)
             outside = _outside(a, d, xlim, ylim)
             label = f"events ({a.size}" + (
                 f", {outside} outside the axes)" if outside else ")")

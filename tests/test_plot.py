@@ -57,14 +57,14 @@ def test_data_limits_show_the_events():
     """few events: all inside; many: at most 1 % outside; negative
     deformations shown; the deformation axis from 0 for events near it"""
     rng = np.random.default_rng(0)
-    table = ((20.0, 280.0), (0.0, 0.1))
+    table_area = (20.0, 280.0)
     a, d = rng.uniform(150, 200, 20), rng.uniform(-0.001, 0.004, 20)
-    (x0, x1), (y0, y1) = data_limits(a, d, *table)
+    (x0, x1), (y0, y1) = data_limits(a, d, table_area)
     assert x0 < a.min() and x1 > a.max() and y0 < d.min() < 0 < d.max() < y1
-    assert x1 - x0 < 0.5 * (table[0][1] - table[0][0])  # zoomed
+    assert x1 - x0 < 0.5 * (table_area[1] - table_area[0])  # zoomed
     a = rng.lognormal(4.5, 0.3, 10000)
     d = rng.lognormal(-4.5, 0.5, 10000)
-    (x0, x1), (y0, y1) = data_limits(a, d, *table)
+    (x0, x1), (y0, y1) = data_limits(a, d, table_area)
     outside = (a < x0) | (a > x1) | (d < y0) | (d > y1)
     assert 0 < outside.mean() <= 0.01
     assert y0 == 0.0
