@@ -12,10 +12,11 @@ dclab, SciPy and pandas when a command does not need them.
 import importlib as _importlib
 
 from ._source_tree import sibling_path as _sibling_path
+
 __path__ += _sibling_path(__path__[0])  # noqa: F821 (lut_data/, solver/)
 
-from ._version import __version__  # noqa: E402
 from . import _dclab_hook  # noqa: E402
+from ._version import __version__  # noqa: E402
 
 #: Public name -> submodule defining it, imported on first access
 _EXPORTS = {
