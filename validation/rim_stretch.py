@@ -54,10 +54,12 @@ def add_surface_tension(model, tension: float) -> None:
         definedon=model.mesh.Boundaries("interface")))
 
 
-def first_mesh_model(scene, cell: float | None = None):
+def first_mesh_model(scene, cell: float | None = None,
+                     rim: float | None = None):
     """The model of `scene` ("square" or "cylinder") on its first mesh,
     with the preset's sizes or the cell's element size `cell` times its
-    radius"""
+    radius, and in the square channel the element size `rim` times the
+    radius on the cell's rear rim band (``MeshSpec3D.h_rim``)"""
     import dataclasses
     if scene.geometry == "cylinder":
         from dclab_hyperlut.solver.cylinder.mesh import MeshSpec
@@ -72,6 +74,10 @@ def first_mesh_model(scene, cell: float | None = None):
                             scene.resolution)
     if cell is not None:
         spec = dataclasses.replace(spec, h_cell=cell * scene.radius)
+    if rim is not None:
+        if scene.geometry != "square":
+            raise SystemExit("--rim: the square channel only")
+        spec = dataclasses.replace(spec, h_rim=rim * scene.radius)
     return Model(scene, spec=spec)
 
 
@@ -99,6 +105,9 @@ def first_mesh_states(description: str, emoduli: list[float],
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
     ap.add_argument("--cell", type=float, default=None,
                     help="the cell's element size over its radius")
+    ap.add_argument("--rim", type=float, default=None,
+                    help="the element size on the cell's rear rim band "
+                    "over its radius (square channel)")
     ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
     if surface_tension:
         ap.add_argument("--surface-tension", type=float, default=0.0,
@@ -106,9 +115,12 @@ def first_mesh_states(description: str, emoduli: list[float],
     args = ap.parse_args()
     scene = Scene(geometry=getattr(args, "geometry", geometries[0]),
                   resolution=args.resolution, radius=args.radius)
-    model = first_mesh_model(scene, args.cell)
-    print(f"cell element size {model.spec.h_cell:.3f} um, wall "
-          f"{model.spec.h_wall:.3f} um", flush=True)
+    model = first_mesh_model(scene, args.cell, args.rim)
+    rim = getattr(model.spec, "h_rim", None)
+    print(f"cell element size {model.spec.h_cell:.3f} um"
+          + (f", rim {rim:.3f} um" if rim else "")
+          + f", wall {model.spec.h_wall:.3f} um, {model.X.ndof} unknowns",
+          flush=True)
     if surface_tension and args.surface_tension:
         if scene.geometry != "square":
             raise SystemExit("--surface-tension: the square channel only")
