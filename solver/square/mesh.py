@@ -12,6 +12,8 @@ steady shape is bullet-like). Two symmetric parts are meshed:
 
 Boundaries besides the mirrors: "inlet" (x = -L), "outlet" (x = L),
 "wall", "interface" (the cell's surface); materials "fluid" and "cell".
+The edges where the cell's surface meets a mirror are named
+"interface_" plus the mirror's name (:data:`INTERFACE_MIRRORS`).
 """
 from __future__ import annotations
 
@@ -30,6 +32,9 @@ MULTIPLICITY = {"eighth": 8, "quarter": 4}
 MIRROR_NORMALS = {"mirror_y": (0.0, 1.0, 0.0), "mirror_z": (0.0, 0.0, 1.0),
                   "mirror_d": (0.0, -1 / math.sqrt(2), 1 / math.sqrt(2))}
 
+#: Names of the edges where the cell's surface meets each mirror plane
+INTERFACE_MIRRORS = {name: "interface_" + name for name in MIRROR_NORMALS}
+
 #: Mesh presets of the square channel: element size on and in the cell
 #: (fraction of the cell radius), far away (fraction of W/2), channel
 #: half length (multiple of W/2), elements across the gap between the
@@ -43,6 +48,11 @@ PRESETS_3D = {
     "medium": dict(cell=1 / 5, far=0.35, length=8.0, gap=3, order=2),
     "fine": dict(cell=1 / 8, far=0.25, length=10.0, gap=4, order=2),
 }
+
+#: Polar angles [deg] from the flow direction of the cell surface's rear
+#: rim band that :attr:`MeshSpec3D.h_rim` refines: the rim's smallest
+#: in-surface stretch lies at 104-122 degrees (docs/validation-square.md)
+RIM_BAND = (95.0, 135.0)
 
 #: Half length of the wall band next to the cell that is meshed at the
 #: gap's element size, as a multiple of the cell radius (without
@@ -68,6 +78,9 @@ class MeshSpec3D:
     #: ``h_cell`` (:func:`wall_sizes`); False: ``h_wall`` on the whole
     #: band
     wall_grading: bool = True
+    #: element size on the cell's surface in the rear rim band
+    #: (:data:`RIM_BAND`, :func:`rim_sizes`); None: ``h_cell`` there too
+    h_rim: float | None = None
 
     @classmethod
     def from_preset(cls, half_width: float, cell_radius: float,
@@ -116,6 +129,46 @@ def wall_sizes(spec: MeshSpec3D, domain: Domain = "eighth") -> np.ndarray:
                              h[keep]])]
     if domain == "quarter":  # the wall z = W/2 too
         rows.append(rows[0][:, [0, 2, 1, 3]])
+    return np.concatenate(rows)
+
+
+def _name_mirror_edges(face) -> None:
+    """Name the edges of the cell's surface `face` that lie in a mirror
+    plane (:data:`INTERFACE_MIRRORS`)"""
+    for edge in face.edges:
+        c = edge.center
+        for name, normal in MIRROR_NORMALS.items():
+            if abs(c.x * normal[0] + c.y * normal[1] + c.z * normal[2]) \
+                    < 1e-9 * (1 + abs(c.x) + abs(c.y) + abs(c.z)):
+                edge.name = INTERFACE_MIRRORS[name]
+
+
+def rim_sizes(spec: MeshSpec3D, domain: Domain = "eighth") -> np.ndarray:
+    """Points on the cell's surface in the rear rim band and the element
+    size there
+
+    A grid of spacing ``h_rim / 2`` in arc length over :data:`RIM_BAND`
+    and the part's azimuths (0-45 degrees for the eighth, 0-90 for the
+    quarter), on the sphere.
+
+    Returns
+    -------
+    points
+        Rows (x, y, z, h) [µm]; empty without ``h_rim``
+    """
+    if spec.h_rim is None or spec.h_rim >= spec.h_cell:
+        return np.empty((0, 4))
+    r, h = spec.cell_radius, spec.h_rim
+    lo, hi = np.radians(RIM_BAND)
+    polar = np.linspace(lo, hi, math.ceil((hi - lo) * r / (0.5 * h)) + 1)
+    span = math.pi / 4 if domain == "eighth" else math.pi / 2
+    rows = []
+    for th in polar:
+        ring = r * math.sin(th)
+        az = np.linspace(0.0, span, math.ceil(span * ring / (0.5 * h)) + 1)
+        rows.append(np.column_stack([
+            np.full(az.size, r * math.cos(th)), ring * np.cos(az),
+            ring * np.sin(az), np.full(az.size, h)]))
     return np.concatenate(rows)
 
 
@@ -184,10 +237,14 @@ def square_mesh(spec: MeshSpec3D, domain: Domain = "eighth",
     for face in shape.faces:
         if face.name == "interface":
             face.maxh = spec.h_cell
+            _name_mirror_edges(face)
     geo = occ.OCCGeometry(shape)
     mp = meshing.MeshingParameters(maxh=spec.h_far, grading=0.3)
     if spec.wall_grading:
         for x, y, z, h in wall_sizes(spec, domain):
+            mp.RestrictH(x, y, z, h)
+    if cell:
+        for x, y, z, h in rim_sizes(spec, domain):
             mp.RestrictH(x, y, z, h)
     mesh = ng.Mesh(geo.GenerateMesh(mp))
     mesh.Curve(spec.order)
