@@ -4,6 +4,7 @@ Installed as ``dclab_hyperlut.solver``; needs the extra ``solver``
 (NGSolve). ``simulate(Scene(...))`` runs one scene.
 """
 from .core.scene import Fluid, Scene  # noqa: F401
+from .core.surface_bending import SurfaceBending  # noqa: F401
 
 
 def simulate(*args, **kwargs):

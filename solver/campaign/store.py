@@ -54,6 +54,7 @@ import pandas as pd
 
 from ..._version import __version__
 from ..core.scene import Fluid, Scene
+from ..core.surface_bending import SurfaceBending
 
 #: Identifier of the format (root attribute "format")
 STORE_FORMAT = "dclab-hyperlut run store"
@@ -125,6 +126,8 @@ def scene_from_dict(scene: dict | str) -> Scene:
         scene = json.loads(scene)
     scene = dict(scene)
     scene["fluid"] = Fluid(**scene["fluid"])
+    if scene.get("bending") is not None:
+        scene["bending"] = SurfaceBending(**scene["bending"])
     return Scene(**scene)
 
 

@@ -13,6 +13,7 @@ from typing import Literal
 from ...table import Fluid as TableFluid
 from ...table import Geometry
 from .solid_law import SOLID_LAWS, SolidLaw
+from .surface_bending import SurfaceBending
 
 #: Equivalent-cylinder factor: radius = 1.094 W/2 (same hydraulic
 #: resistance as the square duct; Mietke 2015, dclab)
@@ -92,6 +93,12 @@ class Scene:
         Fluid density [kg/m^3] (used with `inertia`)
     resolution
         Mesh preset, see :data:`dclab_hyperlut.solver.cylinder.mesh.PRESETS`
+    bending
+        A bending stiffness of the cell's surface, the declared curvature
+        regulariser of :mod:`.surface_bending` (square channel, first
+        mesh); None (default): none. Not in the scene's dict when None,
+        so that the keys of the unregularised model's runs stay those
+        they were stored with
     """
     geometry: Geometry = "cylinder"
     channel_width: float = 20.0
@@ -104,6 +111,7 @@ class Scene:
     inertia: bool = False
     density: float = 1000.0
     resolution: Resolution = "medium"
+    bending: SurfaceBending | None = None
 
     def __post_init__(self):
         for key in ("channel_width", "flow_rate", "emodulus", "radius",
@@ -117,6 +125,10 @@ class Scene:
             raise ValueError(f"Unknown material {self.material!r}!")
         if self.resolution not in ("coarse", "medium", "fine"):
             raise ValueError(f"Unknown resolution {self.resolution!r}!")
+        if self.bending is not None and not isinstance(self.bending,
+                                                       SurfaceBending):
+            raise ValueError(f"`bending` must be a SurfaceBending or None, "
+                             f"got {self.bending!r}!")
         if self.radius >= self.channel_radius:
             raise ValueError(f"The cell (radius {self.radius} um) does not "
                              f"fit the channel (radius "
@@ -141,4 +153,9 @@ class Scene:
         return replace(self, **changes)
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The scene as a dict of plain values (without ``bending`` when
+        it is None)"""
+        out = asdict(self)
+        if out["bending"] is None:
+            del out["bending"]
+        return out

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import MIRROR_NORMALS
+from .mesh import INTERFACE_MIRRORS, MIRROR_NORMALS
 
 #: Penalty of the diagonal mirror, relative to eta / h (or mu / h for
 #: the displacement). The penalty is not consistent: the mirror leaks
@@ -76,6 +76,21 @@ def wall_slide_space(mesh, order: int = 2):
     # in neither space's free dofs)
     active = ~on_wall.FreeDofs() & held.FreeDofs()
     return ng.Compress(full, active_dofs=active)
+
+
+def director_space(mesh, order: int = 2):
+    """The cell surface's director (:mod:`..core.surface_bending`): a
+    VectorH1 on the interface, its component normal to an axis-aligned
+    mirror zero on the surface's edge in that mirror (the diagonal
+    mirror's is a penalty, in the model)"""
+    import ngsolve as ng
+    edges = set(mesh.GetBBoundaries())
+    fixed = {c: INTERFACE_MIRRORS["mirror_" + c] for c in "yz"
+             if INTERFACE_MIRRORS["mirror_" + c] in edges}
+    return ng.VectorH1(mesh, order=order,
+                       definedon=mesh.Boundaries("interface"),
+                       **{f"dirichlet{c}_bbnd": name
+                          for c, name in fixed.items()})
 
 
 def mirror_penalty(u, v, mesh, viscosity):

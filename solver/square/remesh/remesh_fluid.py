@@ -183,6 +183,8 @@ def remesh_fluid(model, solve: bool = True, smooth: bool = True,
     if smooth:
         extend_into_fluid(new)
     transfer_flow(model, new, surface)
+    if new.director is not None:  # the director follows the state
+        new.set_director()
     t3 = time.perf_counter()
     new.remesh_info = {
         "ne": mesh.ne, "nv": mesh.nv, "ndof": new.X.ndof,

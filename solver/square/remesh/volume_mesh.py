@@ -7,6 +7,7 @@ import numpy as np
 from ..planes import MIRROR_FRAMES
 from .cell_topology import CellTopology3D
 from .fluid_surface import FluidSurface
+from ..mesh import INTERFACE_MIRRORS
 from .mirror_mesh import GRADING, oriented
 
 #: Vertex order of netgen's surface elements from a triangle whose
@@ -96,7 +97,29 @@ def merged_mesh(topo: CellTopology3D, surface: FluidSurface,
             tris = surface.triangles[name]
         for t in tris:
             ngm.Add(Element2D(fd, [ids[int(v)] for v in t[_NETGEN_ORDER]]))
+    _add_interface_mirror_edges(ngm, ids, topo, surface)
     return ng.Mesh(ngm)
+
+
+def _edges(triangles) -> set[tuple[int, int]]:
+    return {(min(int(t[i]), int(t[j])), max(int(t[i]), int(t[j])))
+            for t in triangles for i, j in ((0, 1), (1, 2), (2, 0))}
+
+
+def _add_interface_mirror_edges(ngm, ids, topo: CellTopology3D,
+                                surface: FluidSurface) -> None:
+    """The edges where the cell's surface meets each mirror, named as on
+    the first mesh (:data:`..mesh.INTERFACE_MIRRORS`)"""
+    from netgen.meshing import Element1D
+    interface = _edges(surface.triangles["interface"])
+    for k, name in enumerate(MIRROR_FRAMES, start=1):
+        if name not in topo.faces:
+            continue
+        mirror = _edges([[surface.old_index[int(v)] for v in t]
+                         for t in topo.faces[name]])
+        ngm.SetCD2Name(k, INTERFACE_MIRRORS[name])
+        for a, b in sorted(interface & mirror):
+            ngm.Add(Element1D([ids[a], ids[b]], index=k))
 
 
 def edge_table(mesh) -> dict[tuple[int, int], int]:
