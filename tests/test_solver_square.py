@@ -462,6 +462,78 @@ def test_wall_sizes_follow_the_gap(domain):
     assert len(wall_sizes(small, domain)) == 0
 
 
+def test_weak_bending_keeps_the_state_and_survives_remeshing(seed_square):
+    """A vanishing bending stiffness (beta = 1e-4, l = 1 um) gives the
+    unregularised D at 5 kPa to 1e-4; after a fluid remeshing the
+    director's mirror edges exist, it follows the transferred state and
+    Newton's method converges as without bending"""
+    from dclab_hyperlut.solver.core.surface_bending import SurfaceBending
+    from dclab_hyperlut.solver.square.mesh import INTERFACE_MIRRORS
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
+    from dclab_hyperlut.solver.square.shape import measure
+    _, _, soft = seed_square
+    model = SquareFSI(Scene(geometry="square", emodulus=1000.0,
+                            resolution="coarse",
+                            bending=SurfaceBending(1e-4, 1.0)))
+    assert model.stiff_start().converged
+    model.set_emodulus(5.0)
+    assert model.newton(maxit=30).converged
+    bent = measure(model).shape.deform
+    assert bent == pytest.approx(soft.shape.deform, rel=1e-4)
+    new = remesh_fluid(model, centre=False)
+    assert {INTERFACE_MIRRORS["mirror_z"], INTERFACE_MIRRORS["mirror_d"]} \
+        <= set(new.mesh.GetBBoundaries())
+    rep = new.newton(maxit=30)
+    assert rep.converged and rep.iterations <= 8
+    # the remeshing's own change of D, as without bending (-1.9 %)
+    assert measure(new).shape.deform == pytest.approx(bent, rel=0.02)
+
+
+def test_rim_band_refines_the_rear_rim_only():
+    """The medium preset's rim band (r/9 at 95-135 degrees from the flow
+    direction): the interface's edges there at most 1.15 h_rim
+    (median), elsewhere near h_cell; the coarse preset has none"""
+    from dclab_hyperlut.solver.square.mesh import RIM_BAND
+    assert MeshSpec3D.from_preset(10.0, 7.82, "coarse").h_rim is None
+    spec = MeshSpec3D.from_preset(10.0, 7.82, "medium")
+    assert spec.h_rim == pytest.approx(7.82 / 9)
+    mesh = square_mesh(spec)
+    pts = np.array([v.point for v in mesh.vertices])
+    length, polar = [], []
+    for el in mesh.Elements(ng.BND):
+        if el.mat != "interface":
+            continue
+        vs = [v.nr for v in el.vertices]
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            pa, pb = pts[vs[a]], pts[vs[b]]
+            c = 0.5 * (pa + pb)
+            length.append(np.linalg.norm(pa - pb))
+            polar.append(np.degrees(np.arccos(c[0] / np.linalg.norm(c))))
+    length, polar = np.array(length), np.array(polar)
+    rim = (polar > RIM_BAND[0] + 5) & (polar < RIM_BAND[1] - 5)
+    front = polar < 60
+    assert np.median(length[rim]) < 1.15 * spec.h_rim
+    assert np.median(length[front]) > 0.75 * spec.h_cell
+
+
+@pytest.mark.parametrize("domain", ["eighth", "quarter"])
+def test_interface_mirror_edges_are_named(domain):
+    """The edges where the cell's surface meets a mirror: half circles
+    of the cell's radius, named after the mirror"""
+    from dclab_hyperlut.solver.square.mesh import INTERFACE_MIRRORS
+    spec = MeshSpec3D.from_preset(10.0, 7.82, "coarse")
+    mesh = square_mesh(spec, domain)
+    names = {"eighth": ("mirror_z", "mirror_d"),
+             "quarter": ("mirror_y", "mirror_z")}[domain]
+    for name in names:
+        edge = INTERFACE_MIRRORS[name]
+        assert edge in set(mesh.GetBBoundaries())
+        length = ng.Integrate(ng.CF(1.0), mesh, ng.BBND,
+                              definedon=mesh.BBoundaries(edge))
+        assert length == pytest.approx(np.pi * 7.82, rel=1e-3)
+
+
 def test_surface_stretches_of_prescribed_displacements():
     """The square channel's in-surface stretch on the first mesh against
     analytical values: 1 on the stress-free sphere, a for a uniform

@@ -11,7 +11,8 @@ with HE-3D-FEM-22's own run of the cell (``reference_runs.py``).
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python validation/square_seed_continuation.py \\
-        --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre]
+        --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre] \\
+        [--bending STRENGTH LENGTH]
 
 Medium, 1 process: about 25 minutes to 1.2 kPa.
 """
@@ -30,6 +31,7 @@ SEED_RADIUS = 7.82  # [um]
 def main() -> None:
     from dclab_hyperlut.solver.core.continuation import continuation
     from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.core.surface_bending import SurfaceBending
     from dclab_hyperlut.solver.square.remesh import (
         remesh_fluid as fluid_remesh3d)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -41,12 +43,18 @@ def main() -> None:
     ap.add_argument("--no-centre", action="store_true",
                     help="remesh without moving the interface edges' "
                          "midpoint nodes")
+    ap.add_argument("--bending", type=float, nargs=2, default=None,
+                    metavar=("STRENGTH", "LENGTH"),
+                    help="the cell surface's bending stiffness (Scene."
+                         "bending): strength beta [-] and length [um]")
     args = ap.parse_args()
     fluid_remesh3d.CENTRE_MIDPOINTS = not args.no_centre
     lut, _ = load_lut("HE-3D-FEM-22")
     grid = GRIDS["HE-3D-FEM-22"]
     scene = Scene(geometry="square", resolution=args.resolution,
-                  radius=args.radius)
+                  radius=args.radius,
+                  bending=(SurfaceBending(*args.bending) if args.bending
+                           else None))
     print("| E [kPa] | D | area [um^2] | D ref | D / D ref | min J | "
           "remeshings | s | reason |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -220,7 +220,7 @@ class _Path:
         self.min_step = min_step
         self.options = {"min_step": min_step,
                         "chord_contraction": contraction,
-                        **self.geometry.options()}
+                        **self.geometry.options(scene)}
         self.versions = solver_versions()
         self.t0 = time.perf_counter()
         self.remeshings = 0

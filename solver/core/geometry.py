@@ -22,9 +22,9 @@ class Geometry(Protocol):
         """The steady model of `scene` on its preset's first mesh (a
         :class:`.steady_fsi.SteadyFSI`)"""
 
-    def options(self) -> dict:
-        """The geometry's model choices, recorded in each run's
-        ``solver_options``"""
+    def options(self, scene: Scene) -> dict:
+        """The geometry's model and mesh choices for `scene`, recorded
+        in each run's ``solver_options``"""
 
     def remeshings(self, model) -> list[Callable]:
         """The remeshings to try, in order, on the current state of

@@ -32,7 +32,7 @@ class Cylinder:
     def model(self, scene: Scene) -> AxisymmetricFSI:
         return AxisymmetricFSI(scene)
 
-    def options(self) -> dict:
+    def options(self, scene: Scene) -> dict:
         return {}
 
     def remeshings(self, model) -> list[Callable]:

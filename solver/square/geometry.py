@@ -6,6 +6,7 @@ from typing import Callable
 from . import model as square_model
 from ..core.observables import ShapeObservables, StressPeaks
 from ..core.scene import Scene
+from .mesh import MeshSpec3D
 from .model import SquareFSI
 from .remesh import remesh_fluid as fluid_remeshing
 from .shape import measure
@@ -19,9 +20,13 @@ class Square:
     def model(self, scene: Scene) -> SquareFSI:
         return SquareFSI(scene)
 
-    def options(self) -> dict:
+    def options(self, scene: Scene) -> dict:
+        spec = MeshSpec3D.from_preset(scene.channel_width / 2, scene.radius,
+                                      scene.resolution)
         return {"wall_slip": square_model.WALL_SLIP,
-                "centre_midpoints": fluid_remeshing.CENTRE_MIDPOINTS}
+                "centre_midpoints": fluid_remeshing.CENTRE_MIDPOINTS,
+                "rim_element": (None if spec.h_rim is None
+                                else spec.h_rim / scene.radius)}
 
     def remeshings(self, model) -> list[Callable]:
         # the fluid alone, eighth domain only (the quarter raises)

@@ -36,17 +36,25 @@ MIRROR_NORMALS = {"mirror_y": (0.0, 1.0, 0.0), "mirror_z": (0.0, 0.0, 1.0),
 INTERFACE_MIRRORS = {name: "interface_" + name for name in MIRROR_NORMALS}
 
 #: Mesh presets of the square channel: element size on and in the cell
-#: (fraction of the cell radius), far away (fraction of W/2), channel
-#: half length (multiple of W/2), elements across the gap between the
-#: undeformed cell and the wall (on the wall next to the cell), geometry
-#: order. Coarser than the cylinder's: a 3D point costs what hundreds of
-#: 2D points cost. The coarse preset (for tests) leaves the gap to one
-#: element; two there move the seed cell's E against HE-3D-FEM-22 from
-#: +4.4 % to +0.7 % at 5 kPa (7381 -> 20320 unknowns, docs/solver-cost.md).
+#: (fraction of the cell radius), on the cell's rear rim band
+#: (:data:`RIM_BAND`, fraction of the radius; None: the cell's size),
+#: far away (fraction of W/2), channel half length (multiple of W/2),
+#: elements across the gap between the undeformed cell and the wall (on
+#: the wall next to the cell), geometry order. Coarser than the
+#: cylinder's: a 3D point costs what hundreds of 2D points cost. The
+#: coarse preset (for tests) leaves the gap to one element; two there
+#: move the seed cell's E against HE-3D-FEM-22 from +4.4 % to +0.7 % at
+#: 5 kPa (7381 -> 20320 unknowns, docs/solver-cost.md). The medium
+#: preset's rim band keeps the seed cell's rear rim smooth on its first
+#: mesh to 1.4 kPa, where it collapses onto one element edge at
+#: 1.5-1.4 kPa without it (docs/validation-square.md)
 PRESETS_3D = {
-    "coarse": dict(cell=1 / 3, far=0.5, length=6.0, gap=1, order=2),
-    "medium": dict(cell=1 / 5, far=0.35, length=8.0, gap=3, order=2),
-    "fine": dict(cell=1 / 8, far=0.25, length=10.0, gap=4, order=2),
+    "coarse": dict(cell=1 / 3, rim=None, far=0.5, length=6.0, gap=1,
+                   order=2),
+    "medium": dict(cell=1 / 5, rim=1 / 9, far=0.35, length=8.0, gap=3,
+                   order=2),
+    "fine": dict(cell=1 / 8, rim=1 / 12, far=0.25, length=10.0, gap=4,
+                 order=2),
 }
 
 #: Polar angles [deg] from the flow direction of the cell surface's rear
@@ -92,7 +100,9 @@ class MeshSpec3D:
         return cls(half_width=half_width, cell_radius=cell_radius,
                    h_cell=h_cell, h_far=p["far"] * half_width,
                    half_length=p["length"] * half_width, order=p["order"],
-                   h_wall=min(h_gap, h_cell))
+                   h_wall=min(h_gap, h_cell),
+                   h_rim=(None if p["rim"] is None
+                          else min(p["rim"] * cell_radius, h_cell)))
 
 
 def wall_sizes(spec: MeshSpec3D, domain: Domain = "eighth") -> np.ndarray:
