@@ -1,4 +1,5 @@
 """The cell surface's bending stiffness (solver.core.surface_bending)"""
+import functools
 import json
 import math
 import pathlib
@@ -42,6 +43,7 @@ def test_bad_bending_is_refused(strength, length):
         Scene(bending=(1.0, 1.0))
 
 
+@functools.lru_cache
 def _sphere(radius: float, maxh: float):
     ng = pytest.importorskip("ngsolve")
     from netgen import occ
@@ -50,6 +52,22 @@ def _sphere(radius: float, maxh: float):
     mesh = ng.Mesh(occ.OCCGeometry(ball).GenerateMesh(maxh=maxh))
     mesh.Curve(2)
     return mesh
+
+
+def _minimise(director, energy) -> None:
+    """The `director` (GridFunction) that minimises `energy` (a form of
+    its space's trial function): quadratic in the director, one Newton
+    step is its minimum, a second one removes round-off"""
+    import ngsolve as ng
+    space = director.space
+    form = ng.BilinearForm(space)
+    form += ng.Variation(energy)
+    for _ in range(2):
+        res = director.vec.CreateVector()
+        form.Apply(director.vec, res)
+        form.AssembleLinearization(director.vec)
+        director.vec.data -= form.mat.Inverse(space.FreeDofs(),
+                                              inverse="umfpack") * res
 
 
 def _energy(mesh, bending, displacement, director=None, reference=None):
@@ -70,18 +88,9 @@ def _energy(mesh, bending, displacement, director=None, reference=None):
     mu = 1.0
     ds = ng.ds(definedon=mesh.Boundaries("interface"), bonus_intorder=2)
     if director is None:
-        trial = A.TrialFunction()
-        form = ng.BilinearForm(A)
-        form += ng.Variation(surface_bending_energy(bending, mu, d, trial,
-                                                    X) * ds)
         a.Set(deformed_normal(d, X), definedon=mesh.Boundaries("interface"))
-        # quadratic in the director: one Newton step is its minimum
-        for _ in range(2):
-            res = a.vec.CreateVector()
-            form.Apply(a.vec, res)
-            form.AssembleLinearization(a.vec)
-            a.vec.data -= form.mat.Inverse(A.FreeDofs(),
-                                           inverse="umfpack") * res
+        _minimise(a, surface_bending_energy(bending, mu, d, A.TrialFunction(),
+                                            X) * ds)
     else:
         a.Set(director, definedon=mesh.Boundaries("interface"))
     return ng.Integrate(surface_bending_energy(bending, mu, d, a, X)
@@ -91,7 +100,8 @@ def _energy(mesh, bending, displacement, director=None, reference=None):
 def test_dilated_sphere_has_koiters_energy():
     """A sphere dilated from r to s r: the exact minimum over a uniform
     director c N of ``B/2 (2 (s c - 1)^2 / r^2 + (c - 1)^2 / l^2) 4 pi
-    r^2``, to 1 % at eight elements per radius; the error falls with h"""
+    r^2``, to 1e-4 at three elements per radius (measured 1.2e-5); the
+    error falls faster than h^2"""
     import ngsolve as ng
     r, s = 2.0, 1.2
     bend = SurfaceBending(1.0, 0.5)
@@ -101,23 +111,23 @@ def test_dilated_sphere_has_koiters_energy():
                        + (c - 1)**2 / l**2) * 4 * math.pi * r**2
     x = ng.CF((ng.x, ng.y, ng.z))
     errors = [abs(_energy(_sphere(r, h), bend, (s - 1) * x) / exact - 1)
-              for h in (r / 2, r / 4, r / 8)]
-    assert errors[-1] < 0.01
-    assert errors[2] < errors[0] / 4
+              for h in (r / 2, r / 3)]
+    assert errors[-1] < 1e-4
+    assert errors[1] < errors[0] * (2 / 3)**2
 
 
 def test_remeshed_dilated_sphere_has_the_same_energy():
     """The dilated sphere meshed as it is deformed (radius s r, the
     stress-free positions x / s, no displacement), as after a remeshing:
-    the energy of the dilation from the stress-free sphere, to 1 %"""
+    the energy of the dilation from the stress-free sphere, to 1e-6"""
     import ngsolve as ng
     r, s = 2.0, 1.2
     bend = SurfaceBending(1.0, 0.5)
     x = ng.CF((ng.x, ng.y, ng.z))
-    first = _energy(_sphere(r, r / 8), bend, (s - 1) * x)
-    remeshed = _energy(_sphere(s * r, s * r / 8), bend, 0 * x,
+    first = _energy(_sphere(r, r / 3), bend, (s - 1) * x)
+    remeshed = _energy(_sphere(s * r, s * r / 3), bend, 0 * x,
                        reference=x / s)
-    assert remeshed == pytest.approx(first, rel=0.01)
+    assert remeshed == pytest.approx(first, rel=1e-6)
 
 
 def test_rigid_rotation_costs_nothing():
@@ -126,7 +136,7 @@ def test_rigid_rotation_costs_nothing():
     import ngsolve as ng
     r = 2.0
     bend = SurfaceBending(1.0, 0.5)
-    mesh = _sphere(r, r / 4)
+    mesh = _sphere(r, r / 3)
     t = math.radians(30)
     Q = np.array([[1, 0, 0], [0, math.cos(t), -math.sin(t)],
                   [0, math.sin(t), math.cos(t)]])
@@ -135,3 +145,47 @@ def test_rigid_rotation_costs_nothing():
     rotated = _energy(mesh, bend, Qm * x - x, Qm * x / ng.Norm(x))
     dilated = _energy(mesh, bend, 0.2 * x)
     assert abs(rotated) < 1e-3 * dilated
+
+
+def _disc(radius: float, maxh: float):
+    """The meridian half disc of a sphere (x, r >= 0), its arc named
+    "interface", curved to order 2"""
+    ng = pytest.importorskip("ngsolve")
+    from netgen.geom2d import SplineGeometry
+    geo = SplineGeometry()
+    pts = [geo.AppendPoint(*p) for p in
+           [(radius, 0), (radius, radius), (0, radius), (-radius, radius),
+            (-radius, 0)]]
+    geo.Append(["spline3", pts[0], pts[1], pts[2]], bc="interface")
+    geo.Append(["spline3", pts[2], pts[3], pts[4]], bc="interface")
+    geo.Append(["line", pts[4], pts[0]], bc="axis")
+    mesh = ng.Mesh(geo.GenerateMesh(maxh=maxh))
+    mesh.Curve(2)
+    return mesh
+
+
+def test_axisymmetric_dilated_sphere_has_koiters_energy():
+    """The meridian plane's energy (hoop curvature added, weighted with
+    the radius): per radian, 1 / (2 pi) of the 3D sphere's, to 1 %"""
+    import ngsolve as ng
+    from dclab_hyperlut.solver.core.surface_bending import (
+        deformed_normal, identity_map, surface_bending_energy)
+    r, s = 2.0, 1.2
+    bend = SurfaceBending(1.0, 0.5)
+    B, l = bend.stiffness(1.0), bend.length
+    c = (2 * s / r**2 + 1 / l**2) / (2 * s**2 / r**2 + 1 / l**2)
+    exact = 0.5 * B * (2 * (s * c - 1)**2 / r**2
+                       + (c - 1)**2 / l**2) * 2 * r**2
+    mesh = _disc(r, r / 4)
+    d = ng.GridFunction(ng.VectorH1(mesh, order=2))
+    d.Set((s - 1) * ng.CF((ng.x, ng.y)))
+    X = identity_map(mesh)
+    A = ng.VectorH1(mesh, order=2, definedon=mesh.Boundaries("interface"))
+    a = ng.GridFunction(A)
+    a.Set(deformed_normal(d, X, 2), definedon=mesh.Boundaries("interface"))
+    ds = ng.ds(definedon=mesh.Boundaries("interface"), bonus_intorder=2)
+    _minimise(a, surface_bending_energy(bend, 1.0, d, A.TrialFunction(), X,
+                                        axisymmetric=True) * ds)
+    energy = ng.Integrate(surface_bending_energy(
+        bend, 1.0, d, a, X, axisymmetric=True) * ds, mesh)
+    assert energy == pytest.approx(exact, rel=0.01)

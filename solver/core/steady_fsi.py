@@ -17,6 +17,8 @@ import numpy as np
 from .linear_algebra import bit_mask, sparse_inverse
 from .newton import NewtonReport, newton
 from .scene import Scene
+from .surface_bending import (deformed_normal, identity_map,
+                              surface_bending_energy)
 
 logger = logging.getLogger(__name__)
 
@@ -66,6 +68,51 @@ class SteadyFSI:
 
     #: Sparse direct solvers, the first available one is used
     inverses: tuple[str, ...] = ("umfpack",)
+    #: index of the cell surface's director among the components (None:
+    #: no bending stiffness, :mod:`.surface_bending`)
+    director: int | None = None
+    #: the meridian plane of an axisymmetric problem
+    axisymmetric = False
+
+    # --- the surface's bending stiffness ----------------------------------
+    def stress_free_position(self):
+        """The stress-free position of the mesh's points: the reference
+        map, or on the first mesh the identity"""
+        if self.reference_map is not None:
+            return self.reference_map
+        if getattr(self, "_identity", None) is None:
+            self._identity = identity_map(self.mesh)
+        return self._identity
+
+    def bending_energy(self, d, director):
+        """The bending energy per area of the interface
+        (:func:`.surface_bending.surface_bending_energy`)"""
+        return surface_bending_energy(self.scene.bending, self._mu, d,
+                                      director, self.stress_free_position(),
+                                      self.axisymmetric)
+
+    def set_director(self) -> None:
+        """The director that minimises the bending energy at the current
+        displacement (from the deformed normal; Newton's method on the
+        director's dofs alone, which leaves the problem's residual scale
+        to the stiff start)"""
+        ng = self.ng
+        self.gf.components[self.director].Set(
+            deformed_normal(self.gf.components[2],
+                            self.stress_free_position(), self.mesh.dim),
+            definedon=self.mesh.Boundaries("interface"))
+        first = sum(self.X.components[k].ndof for k in range(self.director))
+        own = ng.BitArray(self.X.ndof)
+        own.Clear()
+        for k in range(first, first + self.X.components[self.director].ndof):
+            own[k] = True
+        own &= self.free_dofs()
+        scale = self.residual_scale
+        rep = self.newton(freedofs=own, maxit=10)
+        self.residual_scale = scale
+        if not rep.converged:
+            raise RuntimeError(f"The surface's director did not converge: "
+                               f"{rep.reason}")
 
     def pseudo_time_term(self, d, e, weight=1.0):
         """The pseudo-time shift ``tau mu / r^2 (d, e)`` on the cell

@@ -71,10 +71,11 @@ class SurfaceBending:
         return self.strength * self.length**3 * mu
 
 
-def _surface_maps(d, reference):
+def _surface_maps(d, reference, dim: int = 3):
     """The stress-free surface's normal N, the map M^-1 of its tangents
     to the current mesh's, and the deformation gradient A of its tangents
-    to the deformed surface's, on the current mesh's surface
+    to the deformed surface's, on the current mesh's surface (in the
+    meridian plane with `dim` 2)
 
     ``reference`` is the stress-free position X of each mesh point (a
     VectorH1 GridFunction; the identity on the first mesh), the
@@ -86,27 +87,27 @@ def _surface_maps(d, reference):
     import ngsolve as ng
     X = reference
     N = X / ng.Norm(X)
-    nu = ng.specialcf.normal(3)
+    nu = ng.specialcf.normal(dim)
     nu = ng.IfPos(ng.InnerProduct(nu, N), nu, -nu)
     M = ng.Grad(X).Trace() + ng.OuterProduct(N, nu)
     Minv = ng.Inv(M)
-    A = (ng.Id(3) + ng.Grad(d).Trace()) * Minv
+    A = (ng.Id(dim) + ng.Grad(d).Trace()) * Minv
     return N, nu, M, Minv, A
 
 
-def deformed_normal(d, reference):
+def deformed_normal(d, reference, dim: int = 3):
     """The deformed surface's unit normal ``n = cof(A) N / |cof(A) N|``
     (see :func:`_surface_maps`)"""
     import ngsolve as ng
-    N, _, _, _, A = _surface_maps(d, reference)
+    N, _, _, _, A = _surface_maps(d, reference, dim)
     n = ng.Cof(A) * N
     return n / ng.Norm(n)
 
 
 def surface_bending_energy(bending: SurfaceBending, mu, d, director,
-                           reference):
+                           reference, axisymmetric: bool = False):
     """The regulariser's energy per area of the current mesh's surface
-    [Pa µm]
+    [Pa µm] (per radian and length of the meridian, axisymmetric)
 
     Parameters
     ----------
@@ -122,6 +123,11 @@ def surface_bending_energy(bending: SurfaceBending, mu, d, director,
     reference
         The stress-free position of the mesh's points (VectorH1
         GridFunction, see :func:`_surface_maps`)
+    axisymmetric
+        The meridian plane (x, r) of an axisymmetric surface (the
+        cylinder): the hoop curvature's change ``lambda_t a_r / X_r -
+        N_r / X_r`` (``lambda_t`` the hoop stretch) joins the meridian's,
+        and the energy is weighted with the stress-free radius X_r
 
     Returns
     -------
@@ -130,16 +136,24 @@ def surface_bending_energy(bending: SurfaceBending, mu, d, director,
         the surface
     """
     import ngsolve as ng
-    N, nu, M, Minv, A = _surface_maps(d, reference)
+    dim = 2 if axisymmetric else 3
+    N, nu, M, Minv, A = _surface_maps(d, reference, dim)
     B = bending.stiffness(mu)
     n = ng.Cof(A) * N
     n = n / ng.Norm(n)
-    P = ng.Id(3) - ng.OuterProduct(N, N)
+    P = ng.Id(dim) - ng.OuterProduct(N, N)
+    radius = ng.Norm(reference)
     curvature = P * A.trans * ng.Grad(director).Trace() * Minv * P
-    change = 0.5 * (curvature + curvature.trans) - P / ng.Norm(reference)
+    change = 0.5 * (curvature + curvature.trans) - P / radius
+    square = ng.InnerProduct(change, change)
     gap = director - n
     area = ng.Norm(ng.Cof(M) * nu)  # stress-free over mesh area
-    return 0.5 * B * area * (ng.InnerProduct(change, change)
+    if axisymmetric:
+        X_r = reference[1]
+        hoop = (ng.y + d[1]) / X_r * director[1] / X_r - N[1] / X_r
+        square = square + hoop * hoop
+        area = area * X_r
+    return 0.5 * B * area * (square
                              + ng.InnerProduct(gap, gap) / bending.length**2)
 
 
@@ -149,5 +163,5 @@ def identity_map(mesh, order: int = 2):
     points are where they are stress-free"""
     import ngsolve as ng
     X = ng.GridFunction(ng.VectorH1(mesh, order=order))
-    X.Set(ng.CF((ng.x, ng.y, ng.z)))
+    X.Set(ng.CF((ng.x, ng.y, ng.z)[:mesh.dim]))
     return X

@@ -65,6 +65,8 @@ class AxisymmetricFSI(SteadyFSI):
         Mesh sizes (default: the scene's resolution preset)
     """
 
+    axisymmetric = True
+
     def __init__(self, scene: Scene, spec: MeshSpec | None = None,
                  interface=None, reference_map=None, mesh=None):
         import ngsolve as ng
@@ -105,7 +107,15 @@ class AxisymmetricFSI(SteadyFSI):
         else:
             Ps = ng.H1(mesh, order=1, definedon="cell")
         N = ng.NumberSpace(mesh)
-        self.X = ng.FESpace([V, Pf, D, Ps, N])
+        spaces = [V, Pf, D, Ps, N]
+        if scene.bending is not None:
+            # the surface's director (:mod:`..core.surface_bending`); its
+            # radial part vanishes on the axis by the hoop curvature's
+            # 1 / r, without a boundary condition
+            self.director = len(spaces)
+            spaces.append(ng.VectorH1(mesh, order=2,
+                                      definedon=mesh.Boundaries("interface")))
+        self.X = ng.FESpace(spaces)
         self.gf = ng.GridFunction(self.X)
         self.lift = ng.GridFunction(V)  # e_z on the interface
         self.lift.Set(ng.CF((1, 0)), definedon=mesh.Boundaries("interface"))
@@ -114,6 +124,8 @@ class AxisymmetricFSI(SteadyFSI):
         self._p_out = ng.Parameter(0.0)  # outlet pressure [Pa], set_inflow
         self._build_forms()
         self.set_inflow()
+        if self.director is not None:
+            self.set_director()
 
     # --- forms ----------------------------------------------------------
     def fluid_rates(self, u, d, U):
@@ -161,7 +173,8 @@ class AxisymmetricFSI(SteadyFSI):
         ng = self.ng
         mesh = self.mesh
         sc = self.scene
-        (u, p, d, ps, U), (v, q, e, qs, W) = self.X.TnT()
+        trial, test = self.X.TnT()
+        (u, p, d, ps, U), (v, q, e, qs, W) = trial[:5], test[:5]
         R = ng.y
         F = ng.Id(2) + ng.Grad(d)
         Ftt = 1 + d[1] / R
@@ -226,6 +239,11 @@ class AxisymmetricFSI(SteadyFSI):
         # traction -p_out n on the outlet (n = e_z, no mesh motion there)
         a += self._p_out * v[0] * R * ng.ds(definedon=mesh.Boundaries(
             "outlet"))
+        if self.director is not None:
+            a += ng.Variation(
+                self.bending_energy(d, trial[self.director]).Compile()
+                * ng.ds(definedon=mesh.Boundaries("interface"),
+                        bonus_intorder=2))
         self.a = a
 
     def set_inflow(self):

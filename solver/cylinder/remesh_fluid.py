@@ -467,6 +467,8 @@ def remesh_fluid(model):
     if len(children):
         _set_linear(ps_gf, children, ps_new[children])
     transfer_flow(model, new)
+    if new.director is not None:  # the director follows the state
+        new.set_director()
     new.solve_flow()
     return new
 

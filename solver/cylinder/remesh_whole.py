@@ -333,6 +333,8 @@ def remesh(model):
     new._mu.Set(model._mu.Get())
     new._power.Set(model._power.Get())
     transfer_state(model, new, samples)
+    if new.director is not None:  # the director follows the state
+        new.set_director()
     # the flow around the new (fixed) shape first, then everything, by a
     # homotopy from the transferred state: the transfer error R0 of the
     # residual is removed in steps, R(x) = (1 - s) R0 for s -> 1

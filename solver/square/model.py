@@ -14,8 +14,6 @@ import shutil
 from ..core.mesh_motion import EXTENSION_VOLUME, EXTENSION_WEIGHT
 from ..core.scene import Scene
 from ..core.solid_law import elastic_stress
-from ..core.surface_bending import (deformed_normal, identity_map,
-                                    surface_bending_energy)
 from ..core.steady_fsi import SteadyFSI, flow_units
 from .duct_flow import developed_flow
 from .inflow import set_inflow
@@ -270,11 +268,9 @@ class SquareFSI(SteadyFSI):
         and the director's diagonal mirror (a penalty on its edge)"""
         ng = self.ng
         mesh = self.mesh
-        energy = surface_bending_energy(self.scene.bending, self._mu, d,
-                                        director, self._stress_free())
-        a += ng.Variation(_compiled(energy) * ng.ds(
-            definedon=mesh.Boundaries("interface"),
-            bonus_intorder=BONUS_INTORDER))
+        a += ng.Variation(_compiled(self.bending_energy(d, director))
+                          * ng.ds(definedon=mesh.Boundaries("interface"),
+                                  bonus_intorder=BONUS_INTORDER))
         edge = INTERFACE_MIRRORS["mirror_d"]
         if edge in set(mesh.GetBBoundaries()):
             n = ng.CF(MIRROR_NORMALS["mirror_d"])
@@ -282,37 +278,6 @@ class SquareFSI(SteadyFSI):
                   * ng.ds(element_vb=ng.BBND,
                           definedon=mesh.BBoundaries(edge)))
 
-    def _stress_free(self):
-        """The stress-free position of the mesh's points: the reference
-        map, or on the first mesh the identity"""
-        if self.reference_map is not None:
-            return self.reference_map
-        if getattr(self, "_identity", None) is None:
-            self._identity = identity_map(self.mesh, self.spec.order)
-        return self._identity
-
-    def set_director(self) -> None:
-        """The director that minimises the bending energy at the current
-        displacement (from the deformed normal; Newton's method on the
-        director's dofs alone, which leaves the problem's residual scale
-        to the stiff start)"""
-        ng = self.ng
-        self.gf.components[self.director].Set(
-            deformed_normal(self.gf.components[2], self._stress_free()),
-            definedon=self.mesh.Boundaries("interface"))
-        first = sum(self.X.components[k].ndof for k in range(self.director))
-        size = self.X.components[self.director].ndof
-        own = ng.BitArray(self.X.ndof)
-        own.Clear()
-        for k in range(first, first + size):
-            own[k] = True
-        own &= self._free()
-        scale = self.residual_scale
-        rep = self.newton(freedofs=own, maxit=10)
-        self.residual_scale = scale
-        if not rep.converged:
-            raise RuntimeError(f"The surface's director did not converge: "
-                               f"{rep.reason}")
 
     def _axial_displacement(self, d):
         """The integrand of the cell's mean axial displacement from the
