@@ -4,7 +4,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 
 from dclab_hyperlut import cli
-from dclab_hyperlut.solver import Fluid, Scene
+from dclab_hyperlut.solver import Fluid, Scene, SurfaceBending
 from dclab_hyperlut.solver.campaign import planning
 from dclab_hyperlut.solver.campaign import runner as campaign_mod
 from dclab_hyperlut.table import LookupTable
@@ -80,6 +80,16 @@ def test_scene_options_shared_with_simulate():
     assert scene_from_args(args) == Scene(
         fluid=Fluid("power-law", m=0.3, n=0.7), inertia=True)
     assert not hasattr(args, "radius")
+    args = cli.parser().parse_args(["campaign", "s.h5", "--geometry",
+                                    "square", "--bending", "0.05", "0.87"])
+    assert scene_from_args(args) == Scene(
+        geometry="square", bending=SurfaceBending(0.05, 0.87))
+
+
+def test_cli_campaign_bad_bending(tmp_path, capsys):
+    code = cli.main(["campaign", str(tmp_path / "s.h5"), "--bending", "0",
+                     "1", "--no-progress"])
+    assert code == 1 and "SurfaceBending" in capsys.readouterr().err
 
 
 def test_cli_campaign_bad_scene(tmp_path, capsys):

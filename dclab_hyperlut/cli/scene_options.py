@@ -45,6 +45,12 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
                          "strain, as LE-2D-FEM-19)")
     ap.add_argument("--inertia", action="store_true",
                     help="include the fluid's inertia")
+    ap.add_argument("--bending", type=float, nargs=2, default=None,
+                    metavar=("BETA", "LENGTH"),
+                    help="a bending stiffness B = BETA mu LENGTH^3 of the "
+                         "cell's surface, LENGTH [um] (a declared "
+                         "regulariser of the neo-Hookean cell's rear rim; "
+                         "default: none)")
     ap.add_argument("--resolution", choices=["coarse", "medium", "fine"],
                     default=default.resolution)
 
@@ -55,6 +61,7 @@ def scene_from_args(args: argparse.Namespace):
     Raises ValueError for an invalid scene.
     """
     from ..solver.core.scene import Fluid, Scene
+    from ..solver.core.surface_bending import SurfaceBending
     fluid = (Fluid("newtonian", viscosity=args.viscosity)
              if args.viscosity is not None else
              Fluid("power-law", m=args.power_law[0], n=args.power_law[1]))
@@ -63,7 +70,10 @@ def scene_from_args(args: argparse.Namespace):
     return Scene(geometry=args.geometry, channel_width=args.channel_width,
                  flow_rate=args.flow_rate, fluid=fluid,
                  material=args.material, inertia=args.inertia,
-                 resolution=args.resolution, **cell)
+                 resolution=args.resolution,
+                 bending=(SurfaceBending(*args.bending)
+                          if getattr(args, "bending", None) else None),
+                 **cell)
 
 
 def add_chord_argument(ap: argparse.ArgumentParser) -> None:

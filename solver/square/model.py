@@ -17,8 +17,8 @@ from ..core.solid_law import elastic_stress
 from ..core.steady_fsi import SteadyFSI, flow_units
 from .duct_flow import developed_flow
 from .inflow import set_inflow
-from .mesh import (INTERFACE_MIRRORS, MIRROR_NORMALS, MULTIPLICITY,
-                   Domain, MeshSpec3D, square_mesh)
+from .mesh import (INTERFACE_MIRRORS, MIRROR_NORMALS, MULTIPLICITY, Domain,
+                   MeshSpec3D, square_mesh)
 from .spaces import (MIRROR_PENALTY, director_space, mirror_penalty,
                      pressure_freedofs, wall_slide_space)
 

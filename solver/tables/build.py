@@ -293,6 +293,7 @@ def build_table(store_path: str | os.PathLike,
                             "beyond the smallest and largest radius "
                             "(dclab_hyperlut.solver.tables.hull_complement)"),
         "scene": base,
+        "solver_options": sorted({str(o) for o in cleaned["solver_options"]}),
         "date": datetime.datetime.now(datetime.timezone.utc)
                 .strftime("%Y-%m-%d %H:%M:%S UTC"),
     }
