@@ -75,6 +75,7 @@ def _energy(mesh, bending, displacement, director=None, reference=None):
     position), with the director that minimises it (or `director`), the
     stress-free positions `reference` (a CF; default: the mesh)"""
     import ngsolve as ng
+
     from dclab_hyperlut.solver.core.surface_bending import (
         deformed_normal, identity_map, surface_bending_energy)
     D = ng.VectorH1(mesh, order=2)
@@ -168,6 +169,7 @@ def test_axisymmetric_dilated_sphere_has_koiters_energy():
     """The meridian plane's energy (hoop curvature added, weighted with
     the radius): per radian, 1 / (2 pi) of the 3D sphere's, to 1 %"""
     import ngsolve as ng
+
     from dclab_hyperlut.solver.core.surface_bending import (
         deformed_normal, identity_map, surface_bending_energy)
     r, s = 2.0, 1.2

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh import INTERFACE_MIRRORS
 from ..planes import MIRROR_FRAMES
 from .cell_topology import CellTopology3D
 from .fluid_surface import FluidSurface
-from ..mesh import INTERFACE_MIRRORS
 from .mirror_mesh import GRADING, oriented
 
 #: Vertex order of netgen's surface elements from a triangle whose
