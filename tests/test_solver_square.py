@@ -297,11 +297,17 @@ def test_fluid_remeshing_keeps_the_cell(seed_square):
     """Remeshing the fluid alone (the eighth): the cell's elements and
     state are carried over exactly, the re-solved D differs by the
     fluid's new discretisation only"""
+    from dclab_hyperlut.solver.core.surface_stretch import (
+        smallest_surface_stretch)
     from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
     from dclab_hyperlut.solver.square.shape import measure
     model, _, soft = seed_square
     new = remesh_fluid(model, centre=False)
     moved = measure(new).shape
+    # the surface's stretch from the stress-free sphere, through the
+    # reference map: the cell's state is the same
+    assert smallest_surface_stretch(new) == pytest.approx(
+        smallest_surface_stretch(model), abs=2e-3)
     print("transferred: D", moved.deform / soft.shape.deform - 1, "volume",
           moved.volume / soft.shape.volume - 1)
     assert moved.volume == pytest.approx(soft.shape.volume, rel=1e-9)
@@ -400,6 +406,14 @@ def test_square_continuation_remeshes(monkeypatch, seed_square):
     # not measured after a remeshing (the sphere is not the mesh's
     # interface any more)
     assert res.peak_surface_pressure is None
+    # the surface's smallest stretch, through the reference map: the
+    # first mesh's state gives the same
+    from dclab_hyperlut.solver.core.surface_stretch import (
+        smallest_surface_stretch)
+    model, _, _ = seed_square
+    assert res.min_surface_stretch == pytest.approx(
+        smallest_surface_stretch(model), abs=5e-3)
+    assert res.min_surface_stretch < 0.99
 
 
 def test_simulate_square_cli_json(capsys):
@@ -419,6 +433,7 @@ def test_simulate_square_cli_json(capsys):
     assert rec["volume"] == pytest.approx(4 / 3 * np.pi * 27, rel=2e-3)
     assert 0 < rec["deform"] < 1e-3
     assert rec["peak_surface_pressure"] > 0 and rec["peak_surface_shear"] > 0
+    assert 0.99 < rec["min_surface_stretch"] <= 1.0 + 1e-6
 
 
 @pytest.mark.parametrize("resolution, imbalance", [
@@ -556,3 +571,20 @@ def test_surface_stretches_of_prescribed_displacements():
     assert st.hoop == pytest.approx(1.0, abs=1e-12)
     assert st.smallest == pytest.approx(np.minimum(st.meridional, 1.0),
                                         abs=1e-12)
+
+
+def test_smallest_surface_stretch_of_prescribed_displacements():
+    """The smallest stretch over the interface's quadrature points (what
+    a run records): 1 on the stress-free sphere, a for a uniform
+    dilation by a, c for an axial compression by c (the meridional
+    stretch at the equator)"""
+    from dclab_hyperlut.solver.core.surface_stretch import (
+        smallest_surface_stretch)
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    model = SquareFSI(Scene(geometry="square", resolution="coarse"))
+    assert smallest_surface_stretch(model) == pytest.approx(1.0, abs=1e-3)
+    d = model.gf.components[2]
+    d.Set(ng.CF((0.1 * ng.x, 0.1 * ng.y, 0.1 * ng.z)))
+    assert smallest_surface_stretch(model) == pytest.approx(1.1, abs=1e-3)
+    d.Set(ng.CF((-0.2 * ng.x, 0, 0)))
+    assert smallest_surface_stretch(model) == pytest.approx(0.8, abs=5e-3)

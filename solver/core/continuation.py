@@ -22,6 +22,7 @@ from .geometry import geometry_for, measure
 from .newton import NewtonReport, checked_chord_contraction, chord_steps
 from .run_result import RunResult, solver_versions
 from .scene import Scene
+from .surface_stretch import smallest_surface_stretch
 
 logger = logging.getLogger(__name__)
 
@@ -286,6 +287,7 @@ class _Path:
             result.contour = obs.contour.tolist()
             result.volume_rotational = self.geometry.rotational_volume(
                 model, obs)
+            result.min_surface_stretch = smallest_surface_stretch(model)
             stress = self.geometry.surface_stresses(model)
             if stress is not None:
                 result.peak_surface_pressure = stress.peak_pressure

@@ -34,6 +34,10 @@ class RunResult:
     #: magnitude of the fluid shear stress on the surface [Pa]
     peak_surface_pressure: float | None = None
     peak_surface_shear: float | None = None
+    #: smallest principal stretch of the cell's surface from the
+    #: stress-free sphere (below 0.646 a neo-Hookean surface creases,
+    #: :mod:`.surface_stretch`)
+    min_surface_stretch: float | None = None
     contour: list | None = field(default=None, repr=False)
     versions: dict = field(default_factory=dict)
     #: the continuation's settings: ``min_step``, ``chord_contraction``

@@ -71,7 +71,7 @@ class SurfaceBending:
         return self.strength * self.length**3 * mu
 
 
-def _surface_maps(d, reference, dim: int = 3):
+def surface_maps(d, reference, dim: int = 3):
     """The stress-free surface's normal N, the map M^-1 of its tangents
     to the current mesh's, and the deformation gradient A of its tangents
     to the deformed surface's, on the current mesh's surface (in the
@@ -97,9 +97,9 @@ def _surface_maps(d, reference, dim: int = 3):
 
 def deformed_normal(d, reference, dim: int = 3):
     """The deformed surface's unit normal ``n = cof(A) N / |cof(A) N|``
-    (see :func:`_surface_maps`)"""
+    (see :func:`surface_maps`)"""
     import ngsolve as ng
-    N, _, _, _, A = _surface_maps(d, reference, dim)
+    N, _, _, _, A = surface_maps(d, reference, dim)
     n = ng.Cof(A) * N
     return n / ng.Norm(n)
 
@@ -122,7 +122,7 @@ def surface_bending_energy(bending: SurfaceBending, mu, d, director,
         on the surface)
     reference
         The stress-free position of the mesh's points (VectorH1
-        GridFunction, see :func:`_surface_maps`)
+        GridFunction, see :func:`surface_maps`)
     axisymmetric
         The meridian plane (x, r) of an axisymmetric surface (the
         cylinder): the hoop curvature's change ``lambda_t a_r / X_r -
@@ -137,7 +137,7 @@ def surface_bending_energy(bending: SurfaceBending, mu, d, director,
     """
     import ngsolve as ng
     dim = 2 if axisymmetric else 3
-    N, nu, M, Minv, A = _surface_maps(d, reference, dim)
+    N, nu, M, Minv, A = surface_maps(d, reference, dim)
     B = bending.stiffness(mu)
     n = ng.Cof(A) * N
     n = n / ng.Norm(n)

@@ -6,6 +6,8 @@ plane-strain compression creases at a stretch of about 0.646 (Hong,
 Zhao and Suo 2009, Appl. Phys. Lett. 95, 111901) and wrinkles at 0.544
 (Biot 1963).
 
+:func:`smallest_surface_stretch` evaluates it on the cell's surface of
+any mesh, first or remeshed (what a run records);
 :func:`surface_stretches` evaluates it on material points just inside
 the stress-free sphere (first mesh only: the mesh is the sphere), on a
 grid of polar angles from the flow direction and azimuths; each
@@ -23,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .geometry import geometry_for
+from .surface_bending import surface_maps
 
 #: Polar angles [degrees] from the flow direction (+x) of the material
 #: points: the rear half, where the rim is compressed
@@ -107,3 +110,40 @@ def surface_stretches(model, polar=POLAR, azimuth=AZIMUTH,
     smallest = np.sqrt(np.linalg.eigvalsh(C)[:, 0])
     return SurfaceStretches(np.degrees(th), np.degrees(az), smallest,
                             np.sqrt(C[:, 0, 0]), np.sqrt(C[:, 1, 1]))
+
+
+def smallest_surface_stretch(model) -> float:
+    """The smallest principal stretch of the cell's surface from the
+    stress-free sphere, over the quadrature points of the interface's
+    elements, on the first mesh or a remeshed one
+
+    The surface's deformation gradient A of the stress-free tangents
+    (:func:`.surface_bending.surface_maps`): in 3D the smaller root of
+    ``lambda^4 - tr(C) lambda^2 + det(C)``, ``C = P A^T A P`` on the
+    tangent plane (``det C = |cof(A) N|^2``); in the meridian plane the
+    smaller of the meridional stretch ``|A t|`` and the hoop stretch
+    ``(r + d_r) / X_r``.
+    """
+    import ngsolve as ng
+    mesh = model.mesh
+    d = model.gf.components[2]
+    X = model.stress_free_position()
+    N, _, _, _, A = surface_maps(d, X, mesh.dim)
+    if mesh.dim == 3:
+        P = ng.Id(3) - ng.OuterProduct(N, N)
+        C = P * A.trans * A * P
+        tr = ng.Trace(C)
+        det = ng.InnerProduct(ng.Cof(A) * N, ng.Cof(A) * N)
+        disc = ng.IfPos(tr * tr - 4 * det, tr * tr - 4 * det, 0)
+        cf = ng.sqrt(0.5 * (tr - ng.sqrt(disc)))
+        rule = ng.IntegrationRule(ng.TRIG, 4)
+    else:
+        t = ng.CF((-N[1], N[0]))
+        meridional = ng.Norm(A * t)
+        hoop = (ng.y + d[1]) / X[1]
+        cf = ng.IfPos(meridional - hoop, hoop, meridional)
+        rule = ng.IntegrationRule(ng.SEGM, 4)
+    points = mesh.MapToAllElements(rule, ng.BND)
+    values = np.asarray(cf(points)).reshape(-1, len(rule))
+    on = np.array([el.mat == "interface" for el in mesh.Elements(ng.BND)])
+    return float(values[on].min())
