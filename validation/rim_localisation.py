@@ -140,7 +140,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for emod, model in states:
         m = rim_measures(model)
-        h = model.spec.h_cell
+        h = model.spec.h_rim or model.spec.h_cell  # at the rim
         print(f"| {emod:g} | {measure(model).shape.deform:.4f} | "
               f"{m['stretch']:.3f} | {m['polar']:.1f} | {m['width']:.1f} | "
               f"{m['arc'] / h:.2f} | {m['kappa_r']:+.2f} | "

@@ -55,11 +55,12 @@ def add_surface_tension(model, tension: float) -> None:
 
 
 def first_mesh_model(scene, cell: float | None = None,
-                     rim: float | None = None):
+                     rim: float | str | None = None):
     """The model of `scene` ("square" or "cylinder") on its first mesh,
-    with the preset's sizes or the cell's element size `cell` times its
-    radius, and in the square channel the element size `rim` times the
-    radius on the cell's rear rim band (``MeshSpec3D.h_rim``)"""
+    with the preset's sizes, or the cell's element size `cell` times its
+    radius everywhere on the cell, and in the square channel the element
+    size `rim` times the radius on the cell's rear rim band
+    (``MeshSpec3D.h_rim``; "none": the cell's size there too)"""
     import dataclasses
     if scene.geometry == "cylinder":
         from dclab_hyperlut.solver.cylinder.mesh import MeshSpec
@@ -74,10 +75,13 @@ def first_mesh_model(scene, cell: float | None = None,
                             scene.resolution)
     if cell is not None:
         spec = dataclasses.replace(spec, h_cell=cell * scene.radius)
+        if scene.geometry == "square":
+            spec = dataclasses.replace(spec, h_rim=None)
     if rim is not None:
         if scene.geometry != "square":
             raise SystemExit("--rim: the square channel only")
-        spec = dataclasses.replace(spec, h_rim=rim * scene.radius)
+        spec = dataclasses.replace(
+            spec, h_rim=None if rim == "none" else float(rim) * scene.radius)
     return Model(scene, spec=spec)
 
 
@@ -87,7 +91,9 @@ def first_mesh_states(description: str, emoduli: list[float],
     """The seed cell's converged states on its first mesh, stiff to soft
 
     Parses ``--resolution``, ``--radius``, ``--cell`` (the cell's element
-    size over its radius instead of the preset's) and ``--emoduli``
+    size over its radius instead of the preset's), ``--rim`` (on the
+    rear rim band, or none), ``--bending BETA LENGTH`` (the surface's
+    bending stiffness, ``Scene.bending``) and ``--emoduli``
     (default `emoduli`), with more than one of `geometries` also
     ``--geometry`` (default the first), and with `surface_tension` also
     ``--surface-tension`` [mN/m] (:func:`add_surface_tension`, square
@@ -97,6 +103,7 @@ def first_mesh_states(description: str, emoduli: list[float],
     ends it.
     """
     from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.core.surface_bending import SurfaceBending
     ap = argparse.ArgumentParser(description=description)
     if len(geometries) > 1:
         ap.add_argument("--geometry", choices=geometries,
@@ -104,17 +111,25 @@ def first_mesh_states(description: str, emoduli: list[float],
     ap.add_argument("--resolution", default="coarse")
     ap.add_argument("--radius", type=float, default=SEED_RADIUS)
     ap.add_argument("--cell", type=float, default=None,
-                    help="the cell's element size over its radius")
-    ap.add_argument("--rim", type=float, default=None,
+                    help="the cell's element size over its radius, rim "
+                    "band included")
+    ap.add_argument("--rim", default=None,
                     help="the element size on the cell's rear rim band "
-                    "over its radius (square channel)")
+                    "over its radius, or none (square channel; default: "
+                    "the preset's)")
+    ap.add_argument("--bending", type=float, nargs=2, default=None,
+                    metavar=("BETA", "LENGTH"),
+                    help="the cell surface's bending stiffness: strength "
+                    "and length [um]")
     ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
     if surface_tension:
         ap.add_argument("--surface-tension", type=float, default=0.0,
                         help="tension of the cell's surface [mN/m]")
     args = ap.parse_args()
     scene = Scene(geometry=getattr(args, "geometry", geometries[0]),
-                  resolution=args.resolution, radius=args.radius)
+                  resolution=args.resolution, radius=args.radius,
+                  bending=(SurfaceBending(*args.bending) if args.bending
+                           else None))
     model = first_mesh_model(scene, args.cell, args.rim)
     rim = getattr(model.spec, "h_rim", None)
     print(f"cell element size {model.spec.h_cell:.3f} um"
