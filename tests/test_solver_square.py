@@ -425,9 +425,14 @@ def test_simulate_square_cli_json(capsys):
     code = cli.main(["simulate", "--geometry", "square", "--radius", "3",
                      "--emodulus", "1000", "--viscosity", "15",
                      "--resolution", "coarse", "--json"])
-    out = capsys.readouterr().out.strip().splitlines()
+    captured = capsys.readouterr()
+    out = captured.out.strip().splitlines()
     assert code == 0 and len(out) == 1
+    # progress on stderr, units in the record
+    assert "rigid start at E = 1000 kPa" in captured.err
     rec = json.loads(out[0])
+    assert rec["units"]["volume"] == "um^3"
+    assert rec["units"]["cell_speed"] == "m/s"
     assert rec["converged"] is True
     assert rec["scene"]["geometry"] == "square"
     assert rec["volume"] == pytest.approx(4 / 3 * np.pi * 27, rel=2e-3)

@@ -19,7 +19,10 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
     from ..solver.core.solid_law import SOLID_LAWS
     default = Scene()
     ap.add_argument("--geometry", choices=["cylinder", "square"],
-                    default=default.geometry)
+                    default=default.geometry,
+                    help="the channel: cylinder (axisymmetric, radius "
+                         "1.094 W/2, as HE-2D-FEM-22) or square (3D, as "
+                         "HE-3D-FEM-22) (default %(default)s)")
     if cell:
         ap.add_argument("--radius", type=float, default=default.radius,
                         help="cell radius [um] (default %(default)s)")
@@ -32,19 +35,21 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
                     help="flow rate [uL/s] (default %(default)s)")
     fluid = ap.add_mutually_exclusive_group()
     fluid.add_argument("--viscosity", type=float, metavar="MPA_S",
-                       help="Newtonian fluid of this viscosity [mPa s]")
+                       help="Newtonian fluid of this viscosity [mPa s] "
+                            "(default: the power law below)")
     fluid.add_argument("--power-law", type=float, nargs=2,
                        metavar=("M", "N"),
                        default=(Fluid().m, Fluid().n),
                        help="power-law fluid, M [Pa s^n] and N (default "
-                            "%(default)s)")
+                            f"{Fluid().m} {Fluid().n}, 0.6 %% MC-PBS)")
     ap.add_argument("--material", choices=list(SOLID_LAWS),
                     default=default.material,
                     help="the cell's elastic law (default %(default)s; "
                          "linear-elastic: Hooke's law in the Euler-Almansi "
                          "strain, as LE-2D-FEM-19)")
     ap.add_argument("--inertia", action="store_true",
-                    help="include the fluid's inertia")
+                    help="include the fluid's inertia (default: Stokes "
+                         "flow, Reynolds number about 0.3)")
     ap.add_argument("--bending", type=float, nargs=2, default=None,
                     metavar=("BETA", "LENGTH"),
                     help="a bending stiffness B = BETA mu LENGTH^3 of the "
@@ -52,7 +57,10 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
                          "regulariser of the neo-Hookean cell's rear rim; "
                          "default: none)")
     ap.add_argument("--resolution", choices=["coarse", "medium", "fine"],
-                    default=default.resolution)
+                    default=default.resolution,
+                    help="mesh preset: coarse (tests, a few percent off), "
+                         "medium (the tables), fine (checks) (default "
+                         "%(default)s)")
 
 
 def scene_from_args(args: argparse.Namespace):

@@ -53,6 +53,7 @@ import numpy as np
 import pandas as pd
 
 from ..._version import __version__
+from ..core.run_result import RESULT_UNITS
 from ..core.scene import Fluid, Scene
 from ..core.surface_bending import SurfaceBending
 
@@ -73,10 +74,7 @@ KINDS: dict[str, Kind] = {
 }
 
 #: Units of the columns that have one
-UNITS = {"radius": "um", "emodulus": "kPa", "stored": "s", "seconds": "s",
-         "emodulus_reached": "kPa", "cell_speed": "m/s", "area_um": "um^2",
-         "volume": "um^3", "peak_surface_pressure": "Pa",
-         "peak_surface_shear": "Pa"}
+UNITS = {"radius": "um", "emodulus": "kPa", "stored": "s", **RESULT_UNITS}
 
 #: Significant digits of the floats in the run keys
 KEY_DIGITS = 12

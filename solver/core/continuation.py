@@ -223,7 +223,7 @@ class _Path:
                         "chord_contraction": contraction,
                         **self.geometry.options(scene)}
         self.versions = solver_versions()
-        self.t0 = time.perf_counter()
+        self.t0 = self.started = time.perf_counter()
         self.remeshings = 0
         self.remesh_failures = 0
         self.steps = 0
@@ -357,8 +357,9 @@ class _Path:
         self.remeshings += 1
         self.meshed_at = self.e_now
         self.history = [(1 / self.e_now, new.gf.vec.FV().NumPy().copy())]
-        logger.debug("remeshed at E %.5g: min J %.3f", self.e_now,
-                     new.min_jacobian())
+        logger.info("remeshed at E = %.4g kPa (remeshing %d): smallest "
+                    "mesh Jacobian %.3f", self.e_now, self.remeshings,
+                    new.min_jacobian())
         return final
 
     def remesh_before(self) -> bool:
@@ -401,6 +402,9 @@ class _Path:
             yield from self.failed(targets[0], f"rigid start: {rep.reason}",
                                    rep, float("nan"))
             return
+        logger.info("rigid start at E = %.4g kPa: %d unknowns, %.0f s",
+                    e_start, self.model.X.ndof,
+                    time.perf_counter() - self.started)
         # 2. continuation in E (secant predictor in 1/E), results on the
         # way
         self.history = [(1 / e_start, self.model.gf.vec.FV().NumPy().copy())]
@@ -497,6 +501,10 @@ class _Path:
 
     def accept(self, rep, e_next: float) -> None:
         """Go on from the converged state at `e_next`"""
+        logger.info("step %d: E = %.4g kPa (target %.4g), %d Newton steps, "
+                    "%d remeshings, %.0f s", self.steps, e_next,
+                    self.targets[-1], rep.iterations, self.remeshings,
+                    time.perf_counter() - self.started)
         self.e_now = e_next
         self.last_ok = rep
         self.history = self.history[-1:] + [

@@ -4,6 +4,14 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 
+#: Units of the RunResult fields that have one (the scene's own are in
+#: :class:`.scene.Scene`: µm, µL/s, kPa, mPa s)
+RESULT_UNITS = {"seconds": "s", "emodulus_reached": "kPa",
+                "cell_speed": "m/s", "area_um": "um^2", "volume": "um^3",
+                "volume_rotational": "um^3", "peak_surface_pressure": "Pa",
+                "peak_surface_shear": "Pa"}
+
+
 @dataclass
 class RunResult:
     """Outcome of :func:`simulate`; observables are None unless converged
@@ -43,8 +51,12 @@ class RunResult:
     #: the continuation's settings: ``min_step``, ``chord_contraction``
     solver_options: dict = field(default_factory=dict)
 
-    def as_dict(self, contour: bool = False) -> dict:
+    def as_dict(self, contour: bool = False, units: bool = False) -> dict:
+        """The fields as a dict (without the contour unless `contour`;
+        with `units`, also ``"units"``: :data:`RESULT_UNITS`)"""
         out = asdict(self)
+        if units:
+            out["units"] = dict(RESULT_UNITS)
         if not contour:
             out.pop("contour")
         return out
