@@ -19,8 +19,8 @@ from .duct_flow import developed_flow
 from .inflow import set_inflow
 from .mesh import (INTERFACE_MIRRORS, MIRROR_NORMALS, MULTIPLICITY, Domain,
                    MeshSpec3D, square_mesh)
-from .spaces import (MIRROR_PENALTY, director_space, mirror_penalty,
-                     pressure_freedofs, wall_slide_space)
+from .spaces import (director_space, mirror_penalty, pressure_freedofs,
+                     wall_slide_space)
 
 logger = logging.getLogger(__name__)
 
@@ -78,6 +78,14 @@ STAGNATION_LIMIT = 3
 #: with ``v + e``, not with ``w``: the wall's shear force does not load
 #: the mesh); eighth domain only
 WALL_SLIP = True
+
+
+#: Penalty of the director's diagonal mirror ``a . n = 0``, relative to
+#: the director's stiffness ``B / l^2`` over a strip of one element's
+#: width: the mirror's own penalty (1e8 mu / h, :data:`.spaces.MIRROR_PENALTY`)
+#: is 1e9-1e10 times the director's stiffness, a condition number that
+#: costs the linear solves their accuracy
+DIRECTOR_MIRROR_PENALTY = 1e6
 
 
 def _compiled(cf):
@@ -274,10 +282,17 @@ class SquareFSI(SteadyFSI):
         edge = INTERFACE_MIRRORS["mirror_d"]
         if edge in set(mesh.GetBBoundaries()):
             n = ng.CF(MIRROR_NORMALS["mirror_d"])
-            a += (MIRROR_PENALTY * self._mu * (director * n) * (test * n)
-                  * ng.ds(element_vb=ng.BBND,
-                          definedon=mesh.BBoundaries(edge)))
-
+            bend = self.scene.bending
+            # relative to the director's own stiffness over a strip of
+            # the rim's element width
+            h = self.spec.h_rim or self.spec.h_cell
+            weight = (DIRECTOR_MIRROR_PENALTY * bend.stiffness(self._mu)
+                      / bend.length**2 * h)
+            # an integral over the edge (ds(element_vb=BBND) would
+            # integrate over every surface element's edges)
+            on_edge = ng.comp.DifferentialSymbol(ng.BBND)
+            a += (weight * (director * n) * (test * n)
+                  * on_edge(definedon=mesh.BBoundaries(edge)))
 
     def _axial_displacement(self, d):
         """The integrand of the cell's mean axial displacement from the
