@@ -511,13 +511,15 @@ def test_weak_bending_keeps_the_state_and_survives_remeshing(seed_square):
 
 
 def test_rim_band_refines_the_rear_rim_only():
-    """The medium preset's rim band (r/9 at 95-135 degrees from the flow
-    direction): the interface's edges there at most 1.15 h_rim
-    (median), elsewhere near h_cell; the coarse preset has none"""
-    from dclab_hyperlut.solver.square.mesh import RIM_BAND
-    assert MeshSpec3D.from_preset(10.0, 7.82, "coarse").h_rim is None
-    spec = MeshSpec3D.from_preset(10.0, 7.82, "medium")
-    assert spec.h_rim == pytest.approx(7.82 / 9)
+    """A rim band (r/9 at 95-135 degrees from the flow direction on the
+    medium mesh): the interface's edges there at most 1.15 h_rim
+    (median), elsewhere near h_cell; the presets have none"""
+    import dataclasses
+    from dclab_hyperlut.solver.square.mesh import PRESETS_3D, RIM_BAND
+    for preset in PRESETS_3D:
+        assert MeshSpec3D.from_preset(10.0, 7.82, preset).h_rim is None
+    spec = dataclasses.replace(MeshSpec3D.from_preset(10.0, 7.82, "medium"),
+                               h_rim=7.82 / 9)
     mesh = square_mesh(spec)
     pts = np.array([v.point for v in mesh.vertices])
     length, polar = [], []

@@ -12,7 +12,7 @@ Usage::
 
     OPENBLAS_NUM_THREADS=1 python validation/square_seed_continuation.py \\
         --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre] \\
-        [--bending STRENGTH LENGTH]
+        [--rim H] [--bending STRENGTH LENGTH]
 
 Medium, 1 process: about 25 minutes to 1.2 kPa.
 """
@@ -43,12 +43,19 @@ def main() -> None:
     ap.add_argument("--no-centre", action="store_true",
                     help="remesh without moving the interface edges' "
                          "midpoint nodes")
+    ap.add_argument("--rim", type=float, default=None,
+                    help="the element size on the cell's rear rim band "
+                         "over its radius (MeshSpec3D.h_rim; default: "
+                         "the preset's, none)")
     ap.add_argument("--bending", type=float, nargs=2, default=None,
                     metavar=("STRENGTH", "LENGTH"),
                     help="the cell surface's bending stiffness (Scene."
                          "bending): strength beta [-] and length [um]")
     args = ap.parse_args()
     fluid_remesh3d.CENTRE_MIDPOINTS = not args.no_centre
+    if args.rim is not None:
+        from dclab_hyperlut.solver.square.mesh import PRESETS_3D
+        PRESETS_3D[args.resolution]["rim"] = args.rim
     lut, _ = load_lut("HE-3D-FEM-22")
     grid = GRIDS["HE-3D-FEM-22"]
     scene = Scene(geometry="square", resolution=args.resolution,

@@ -44,16 +44,16 @@ INTERFACE_MIRRORS = {name: "interface_" + name for name in MIRROR_NORMALS}
 #: cylinder's: a 3D point costs what hundreds of 2D points cost. The
 #: coarse preset (for tests) leaves the gap to one element; two there
 #: move the seed cell's E against HE-3D-FEM-22 from +4.4 % to +0.7 % at
-#: 5 kPa (7381 -> 20320 unknowns, docs/solver-cost.md). The medium
-#: preset's rim band keeps the seed cell's rear rim smooth on its first
-#: mesh to 1.4 kPa, where it collapses onto one element edge at
-#: 1.5-1.4 kPa without it (docs/validation-square.md)
+#: 5 kPa (7381 -> 20320 unknowns, docs/solver-cost.md). No preset has a
+#: rim band: at r/9 it keeps the seed cell's rim smooth on the first
+#: mesh to 1.4 kPa, but the remeshed continuation stalls at 1.25 kPa
+#: instead of 1.15 (docs/validation-square.md)
 PRESETS_3D = {
     "coarse": dict(cell=1 / 3, rim=None, far=0.5, length=6.0, gap=1,
                    order=2),
-    "medium": dict(cell=1 / 5, rim=1 / 9, far=0.35, length=8.0, gap=3,
+    "medium": dict(cell=1 / 5, rim=None, far=0.35, length=8.0, gap=3,
                    order=2),
-    "fine": dict(cell=1 / 8, rim=1 / 12, far=0.25, length=10.0, gap=4,
+    "fine": dict(cell=1 / 8, rim=None, far=0.25, length=10.0, gap=4,
                  order=2),
 }
 
