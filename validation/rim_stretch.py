@@ -102,8 +102,9 @@ def first_mesh_states(description: str, emoduli: list[float],
     state; the first one that does not converge gets a table row and
     ends it.
     """
+    from dclab_hyperlut.cli.scene_options import (add_bending_argument,
+                                                  bending_from_args)
     from dclab_hyperlut.solver.core.scene import Scene
-    from dclab_hyperlut.solver.core.surface_bending import SurfaceBending
     ap = argparse.ArgumentParser(description=description)
     if len(geometries) > 1:
         ap.add_argument("--geometry", choices=geometries,
@@ -117,10 +118,7 @@ def first_mesh_states(description: str, emoduli: list[float],
                     help="the element size on the cell's rear rim band "
                     "over its radius, or none (square channel; default: "
                     "the preset's)")
-    ap.add_argument("--bending", type=float, nargs=2, default=None,
-                    metavar=("BETA", "LENGTH"),
-                    help="the cell surface's bending stiffness: strength "
-                    "and length [um]")
+    add_bending_argument(ap)
     ap.add_argument("--emoduli", type=float, nargs="+", default=emoduli)
     if surface_tension:
         ap.add_argument("--surface-tension", type=float, default=0.0,
@@ -128,8 +126,7 @@ def first_mesh_states(description: str, emoduli: list[float],
     args = ap.parse_args()
     scene = Scene(geometry=getattr(args, "geometry", geometries[0]),
                   resolution=args.resolution, radius=args.radius,
-                  bending=(SurfaceBending(*args.bending) if args.bending
-                           else None))
+                  bending=bending_from_args(args))
     model = first_mesh_model(scene, args.cell, args.rim)
     rim = getattr(model.spec, "h_rim", None)
     print(f"cell element size {model.spec.h_cell:.3f} um"

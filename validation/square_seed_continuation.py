@@ -29,9 +29,10 @@ SEED_RADIUS = 7.82  # [um]
 
 
 def main() -> None:
+    from dclab_hyperlut.cli.scene_options import (add_bending_argument,
+                                                  bending_from_args)
     from dclab_hyperlut.solver.core.continuation import continuation
     from dclab_hyperlut.solver.core.scene import Scene
-    from dclab_hyperlut.solver.core.surface_bending import SurfaceBending
     from dclab_hyperlut.solver.square.remesh import (
         remesh_fluid as fluid_remesh3d)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -47,10 +48,7 @@ def main() -> None:
                     help="the element size on the cell's rear rim band "
                          "over its radius (MeshSpec3D.h_rim; default: "
                          "the preset's, none)")
-    ap.add_argument("--bending", type=float, nargs=2, default=None,
-                    metavar=("STRENGTH", "LENGTH"),
-                    help="the cell surface's bending stiffness (Scene."
-                         "bending): strength beta [-] and length [um]")
+    add_bending_argument(ap)
     args = ap.parse_args()
     fluid_remesh3d.CENTRE_MIDPOINTS = not args.no_centre
     if args.rim is not None:
@@ -60,8 +58,7 @@ def main() -> None:
     grid = GRIDS["HE-3D-FEM-22"]
     scene = Scene(geometry="square", resolution=args.resolution,
                   radius=args.radius,
-                  bending=(SurfaceBending(*args.bending) if args.bending
-                           else None))
+                  bending=bending_from_args(args))
     print("| E [kPa] | D | area [um^2] | D ref | D / D ref | min J | "
           "remeshings | s | reason |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -50,12 +50,7 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
     ap.add_argument("--inertia", action="store_true",
                     help="include the fluid's inertia (default: Stokes "
                          "flow, Reynolds number about 0.3)")
-    ap.add_argument("--bending", type=float, nargs=2, default=None,
-                    metavar=("BETA", "LENGTH"),
-                    help="a bending stiffness B = BETA mu LENGTH^3 of the "
-                         "cell's surface, LENGTH [um] (a declared "
-                         "regulariser of the neo-Hookean cell's rear rim; "
-                         "default: none)")
+    add_bending_argument(ap)
     ap.add_argument("--resolution", choices=["coarse", "medium", "fine"],
                     default=default.resolution,
                     help="mesh preset: coarse (tests, a few percent off), "
@@ -69,7 +64,6 @@ def scene_from_args(args: argparse.Namespace):
     Raises ValueError for an invalid scene.
     """
     from ..solver.core.scene import Fluid, Scene
-    from ..solver.core.surface_bending import SurfaceBending
     fluid = (Fluid("newtonian", viscosity=args.viscosity)
              if args.viscosity is not None else
              Fluid("power-law", m=args.power_law[0], n=args.power_law[1]))
@@ -79,9 +73,26 @@ def scene_from_args(args: argparse.Namespace):
                  flow_rate=args.flow_rate, fluid=fluid,
                  material=args.material, inertia=args.inertia,
                  resolution=args.resolution,
-                 bending=(SurfaceBending(*args.bending)
-                          if getattr(args, "bending", None) else None),
-                 **cell)
+                 bending=bending_from_args(args), **cell)
+
+
+def add_bending_argument(ap: argparse.ArgumentParser) -> None:
+    """``--bending BETA LENGTH``: the cell surface's bending stiffness
+    (``Scene.bending``)"""
+    ap.add_argument("--bending", type=float, nargs=2, default=None,
+                    metavar=("BETA", "LENGTH"),
+                    help="a bending stiffness B = BETA mu LENGTH^3 of the "
+                         "cell's surface, LENGTH [um] (a declared "
+                         "regulariser of the neo-Hookean cell's rear rim; "
+                         "default: none)")
+
+
+def bending_from_args(args: argparse.Namespace):
+    """The :class:`~dclab_hyperlut.solver.core.surface_bending.SurfaceBending`
+    of ``--bending`` (None without)"""
+    from ..solver.core.surface_bending import SurfaceBending
+    values = getattr(args, "bending", None)
+    return SurfaceBending(*values) if values else None
 
 
 def add_chord_argument(ap: argparse.ArgumentParser) -> None:
