@@ -167,7 +167,8 @@ def _disc(radius: float, maxh: float):
 
 def test_axisymmetric_dilated_sphere_has_koiters_energy():
     """The meridian plane's energy (hoop curvature added, weighted with
-    the radius): per radian, 1 / (2 pi) of the 3D sphere's, to 1 %"""
+    the radius): per radian, 1 / (2 pi) of the 3D sphere's, to 1e-4 at
+    four elements per radius (measured 3.4e-5)"""
     import ngsolve as ng
 
     from dclab_hyperlut.solver.core.surface_bending import (
@@ -190,4 +191,4 @@ def test_axisymmetric_dilated_sphere_has_koiters_energy():
                                         axisymmetric=True) * ds)
     energy = ng.Integrate(surface_bending_energy(
         bend, 1.0, d, a, X, axisymmetric=True) * ds, mesh)
-    assert energy == pytest.approx(exact, rel=0.01)
+    assert energy == pytest.approx(exact, rel=1e-4)
