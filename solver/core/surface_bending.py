@@ -95,13 +95,19 @@ def surface_maps(d, reference, dim: int = 3):
     return N, nu, M, Minv, A
 
 
+def _unit_normal(A, N):
+    """``cof(A) N / |cof(A) N|``: the unit normal of the surface whose
+    tangents A maps from those of the surface with normal N"""
+    import ngsolve as ng
+    n = ng.Cof(A) * N
+    return n / ng.Norm(n)
+
+
 def deformed_normal(d, reference, dim: int = 3):
     """The deformed surface's unit normal ``n = cof(A) N / |cof(A) N|``
     (see :func:`surface_maps`)"""
-    import ngsolve as ng
     N, _, _, _, A = surface_maps(d, reference, dim)
-    n = ng.Cof(A) * N
-    return n / ng.Norm(n)
+    return _unit_normal(A, N)
 
 
 def surface_bending_energy(bending: SurfaceBending, mu, d, director,
@@ -139,8 +145,7 @@ def surface_bending_energy(bending: SurfaceBending, mu, d, director,
     dim = 2 if axisymmetric else 3
     N, nu, M, Minv, A = surface_maps(d, reference, dim)
     B = bending.stiffness(mu)
-    n = ng.Cof(A) * N
-    n = n / ng.Norm(n)
+    n = _unit_normal(A, N)
     P = ng.Id(dim) - ng.OuterProduct(N, N)
     radius = ng.Norm(reference)
     curvature = P * A.trans * ng.Grad(director).Trace() * Minv * P

@@ -133,7 +133,8 @@ def smallest_surface_stretch(model) -> float:
         P = ng.Id(3) - ng.OuterProduct(N, N)
         C = P * A.trans * A * P
         tr = ng.Trace(C)
-        det = ng.InnerProduct(ng.Cof(A) * N, ng.Cof(A) * N)
+        area = ng.Cof(A) * N
+        det = ng.InnerProduct(area, area)
         disc = ng.IfPos(tr * tr - 4 * det, tr * tr - 4 * det, 0)
         cf = ng.sqrt(0.5 * (tr - ng.sqrt(disc)))
         rule = ng.IntegrationRule(ng.TRIG, 4)

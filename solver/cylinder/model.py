@@ -124,7 +124,8 @@ class AxisymmetricFSI(SteadyFSI):
         self._p_out = ng.Parameter(0.0)  # outlet pressure [Pa], set_inflow
         self._build_forms()
         self.set_inflow()
-        if self.director is not None:
+        if self.director is not None and self.reference_map is None:
+            # (a remeshing sets it for the state it transfers)
             self.set_director()
 
     # --- forms ----------------------------------------------------------

@@ -183,9 +183,6 @@ class SquareFSI(SteadyFSI):
         self.slides = WALL_SLIP and domain == "eighth"
         if self.slides:
             spaces.append(wall_slide_space(mesh, order))
-        #: index of the surface's director among the components (None:
-        #: no bending stiffness, :mod:`..core.surface_bending`)
-        self.director = None
         if scene.bending is not None:
             self.director = len(spaces)
             spaces.append(director_space(mesh, order))
@@ -199,7 +196,8 @@ class SquareFSI(SteadyFSI):
         self._p_out = ng.Parameter(0.0)
         self._build_forms()
         self.set_inflow()
-        if self.director is not None:
+        if self.director is not None and self.reference_map is None:
+            # (a remeshing sets it for the state it transfers)
             self.set_director()
 
     def _build_forms(self):
