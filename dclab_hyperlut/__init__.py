@@ -22,21 +22,22 @@ from ._version import __version__  # noqa: E402
 _EXPORTS = {
     "available_tables": "catalog", "default_lut": "catalog",
     "load_table": "catalog", "register_with_dclab": "catalog",
-    "get_emodulus": "compute",
+    "get_emodulus": "compute", "get_quantity": "compute",
     "emodulus": "dataset",
     "DatasetError": "errors", "ExtrapolationWarning": "errors",
     "HyperLUTWarning": "errors", "InvalidTemperatureWarning": "errors",
-    "LUTError": "errors",
+    "LUTError": "errors", "LookupTableExceededWarning": "errors",
     "LUTFormatError": "errors",
     "TemperatureOutOfRangeWarning": "errors",
     "YoungsModulusLookupTableExceededWarning": "errors",
     "Fluid": "table", "LookupTable": "table",
+    "QUANTITIES": "quantities",
     "PowerLaw": "viscosity", "get_viscosity": "viscosity",
 }
 
 #: Submodules that were attributes of the package when it imported them
 _SUBMODULES = ("catalog", "compute", "dataset", "errors", "grid", "lookup",
-               "pxcorr", "scale", "table", "viscosity")
+               "pxcorr", "quantities", "scale", "table", "viscosity")
 
 __all__ = ["__version__", *_EXPORTS]
 

@@ -16,9 +16,19 @@ class HyperLUTWarning(PipelineWarning):
     __module__ = "dclab_hyperlut.errors"
 
 
-class YoungsModulusLookupTableExceededWarning(HyperLUTWarning,
+class LookupTableExceededWarning(HyperLUTWarning):
+    """More than 10 % of the events lie outside the table support of the
+    quantity looked up
+
+    Those events get NaN, as in dclab.
+    """
+    __module__ = "dclab_hyperlut.errors"
+
+
+class YoungsModulusLookupTableExceededWarning(LookupTableExceededWarning,
                                               _DclabLUTExceededWarning):
-    """More than 10 % of the events lie outside the table support
+    """More than 10 % of the events lie outside the table support of the
+    Young's modulus (dclab's warning)
 
     Those events get NaN, as in dclab.
     """

@@ -1,4 +1,5 @@
-"""Young's modulus from deformation and area: the drop-in `get_emodulus`
+"""Young's modulus and the other record quantities from deformation and
+area: the drop-in `get_emodulus`, and `get_quantity`
 
 The steps, each in its own module: pixelation correction
 (:mod:`.pxcorr`), apparent viscosity (:mod:`.viscosity`), Mietke scaling
@@ -6,10 +7,11 @@ The steps, each in its own module: pixelation correction
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import functools
 import numbers
 import pathlib
-from typing import Literal
+from typing import Callable, Literal
 import warnings
 
 import numpy as np
@@ -20,6 +22,7 @@ from .catalog import load_table
 from .errors import LUTError
 from .lookup import bilinear_lookup, exact_lookup
 from .table import LookupTable
+from .quantities import ScalingLaw, get_quantity_info
 from .viscosity import PowerLaw, ViscosityModel, get_viscosity
 
 #: Fraction of NaN results above which
@@ -205,6 +208,108 @@ def get_emodulus(deform: float | npt.ArrayLike,
     """
     del copy  # inputs are never modified
     table = load_table(lut_data)
+    look = _lookup(table, "emodulus", deform, area_um, volume, medium,
+                   channel_width, flow_rate, px_um, temperature, visc_model,
+                   method)
+    emod = look.values
+    if extrapolate:
+        _extrapolate(table, look.abscissa, look.x, look.y, emod,
+                     look.x_factor, look.y_delta, look.factor)
+    _warn_outside(emod, look.factor, table, errors.
+                  YoungsModulusLookupTableExceededWarning,
+                  "The Young's modulus")
+    return emod.reshape(look.shape)
+
+
+#: The default table of :func:`get_quantity` (dclab's tables carry the
+#: Young's modulus alone)
+QUANTITY_TABLE = "HE-3D-NGS-26"
+
+
+def get_quantity(quantity: str, deform: float | npt.ArrayLike,
+                 area_um: float | npt.ArrayLike | None = None,
+                 volume: float | npt.ArrayLike | None = None,
+                 medium: float | str | PowerLaw = "0.49% MC-PBS",
+                 channel_width: float = 20.0,
+                 flow_rate: float = 0.16,
+                 px_um: float = 0.34,
+                 temperature: float | npt.ArrayLike | None = 23.0,
+                 lut_data: (str | pathlib.Path | tuple | LookupTable
+                            ) = QUANTITY_TABLE,
+                 visc_model: ViscosityModel | None = "herold-2017-fallback",
+                 method: Literal["bilinear", "exact"] = "bilinear"
+                 ) -> npt.NDArray:
+    """Any record quantity of a table at the events' (area, deformation)
+
+    The lookup of :func:`get_emodulus` (its pixelation correction, grid
+    and support) for another column of the table's records, scaled to
+    the events' scene by the quantity's own law
+    (:mod:`dclab_hyperlut.quantities`): stresses like the modulus,
+    strains and ratios not at all, a volume with W^3, a speed with
+    Q/W^2.
+
+    Parameters
+    ----------
+    quantity
+        A column of the table's records other than the abscissa and
+        ``deform`` (:meth:`LookupTable.quantities`), with a scaling law
+        in :data:`dclab_hyperlut.quantities.QUANTITIES`
+    deform, area_um, volume, medium, channel_width, flow_rate, px_um, temperature, visc_model, method
+        As in :func:`get_emodulus`; the medium and the temperature only
+        matter for stresses
+    lut_data
+        One of this package's tables (dclab's carry no other quantity)
+
+    Returns
+    -------
+    values
+        The quantity in its unit (``QUANTITIES[quantity].unit``), shaped
+        as :func:`get_emodulus`'s result; NaN outside the quantity's
+        support (the convex hull of the records that carry it), for NaN
+        input, and for stresses also where the viscosity is undefined
+
+    Warns
+    -----
+    LookupTableExceededWarning
+        More than 10 % of the events are NaN for a reason other than
+        their temperature
+
+    Raises
+    ------
+    KeyError
+        `quantity` is not a record quantity
+    LUTError
+        The table does not carry `quantity`
+    """
+    info = get_quantity_info(quantity)
+    table = load_table(lut_data)
+    look = _lookup(table, quantity, deform, area_um, volume, medium,
+                   channel_width, flow_rate, px_um, temperature, visc_model,
+                   method, law=info.law)
+    _warn_outside(look.values, look.factor, table,
+                  errors.LookupTableExceededWarning, f"'{quantity}'")
+    return look.values.reshape(look.shape)
+
+
+@dataclass
+class _Lookup:
+    """One lookup's events and result (flat), for the callers' own
+    post-processing"""
+    values: npt.NDArray
+    shape: tuple[int, ...]
+    abscissa: str
+    x: npt.NDArray
+    y: npt.NDArray
+    x_factor: float
+    y_delta: Callable | None
+    factor: float | npt.NDArray
+
+
+def _lookup(table: LookupTable, quantity: str, deform, area_um, volume,
+            medium, channel_width, flow_rate, px_um, temperature,
+            visc_model, method, law: ScalingLaw = "stress") -> _Lookup:
+    """Check the events and the scene, look `quantity` up and scale it
+    by `law`"""
     if area_um is not None and volume is not None:
         raise ValueError("Give `area_um` or `volume`, not both!")
     if area_um is None and volume is None:
@@ -229,11 +334,18 @@ def get_emodulus(deform: float | npt.ArrayLike,
         px_um = _positive("px_um", px_um, "µm")
     if per_event_temp:
         temperature = _as_events("temperature", temperature)
+    if method not in ("bilinear", "exact"):
+        raise ValueError(f"`method` must be 'bilinear' or 'exact', got "
+                         f"{method!r}!")
+    grid = table.grid(abscissa, quantity=quantity)
 
-    visco = get_viscosity_for(medium, channel_width, flow_rate, temperature,
-                              visc_model)
-    factor = scale.emodulus_factor(
-        channel_width_in=table.channel_width,
+    if law == "stress":
+        visco = get_viscosity_for(medium, channel_width, flow_rate,
+                                  temperature, visc_model)
+    else:
+        visco = table.reference_viscosity  # no viscosity needed
+    factor = scale.quantity_factor(
+        law, channel_width_in=table.channel_width,
         channel_width_out=channel_width,
         flow_rate_in=table.flow_rate, flow_rate_out=flow_rate,
         viscosity_in=table.reference_viscosity, viscosity_out=visco)
@@ -241,31 +353,28 @@ def get_emodulus(deform: float | npt.ArrayLike,
                                    table.channel_width)
     y_delta = functools.partial(pxcorr.get_pixelation_delta, "deform",
                                 abscissa, px_um=px_um) if px_um else None
-    if method not in ("bilinear", "exact"):
-        raise ValueError(f"`method` must be 'bilinear' or 'exact', got "
-                         f"{method!r}!")
-    grid = table.grid(abscissa)
     lookup = bilinear_lookup if method == "bilinear" else exact_lookup
-    emod = lookup(grid, x, y, x_factor=x_factor, y_delta=y_delta,
-                  factor=factor)
-    if extrapolate:
-        _extrapolate(table, abscissa, x, y, emod, x_factor, y_delta, factor)
+    values = lookup(grid, x, y, x_factor=x_factor, y_delta=y_delta,
+                    factor=factor)
+    return _Lookup(values, shape, abscissa, x, y, x_factor, y_delta, factor)
 
-    # events without a viscosity (invalid temperature) were reported by
-    # the viscosity's InvalidTemperatureWarning, not the table
-    no_visco = ~np.isfinite(visco)
+
+def _warn_outside(values, factor, table: LookupTable, category,
+                  what: str) -> None:
+    """`category` if more than :data:`NAN_WARNING_FRACTION` of the
+    events are NaN for a reason other than an undefined viscosity (an
+    invalid temperature, reported by its own warning)"""
+    no_visco = ~np.isfinite(factor)
     if np.ndim(no_visco):
-        nans = np.count_nonzero(np.isnan(emod) & ~no_visco)
+        nans = np.count_nonzero(np.isnan(values) & ~no_visco)
     else:
-        nans = 0 if no_visco else np.count_nonzero(np.isnan(emod))
-    if emod.size and nans / emod.size > NAN_WARNING_FRACTION:
+        nans = 0 if no_visco else np.count_nonzero(np.isnan(values))
+    if values.size and nans / values.size > NAN_WARNING_FRACTION:
         warnings.warn(
-            f"The Young's modulus could not be computed for "
-            f"{nans / emod.size * 100:.0f}% of the data. This is because "
+            f"{what} could not be computed for "
+            f"{nans / values.size * 100:.0f}% of the data. This is because "
             f"they are not covered by the look-up table "
-            f"'{table.identifier}'.",
-            errors.YoungsModulusLookupTableExceededWarning, stacklevel=2)
-    return emod.reshape(shape)
+            f"'{table.identifier}'.", category, stacklevel=3)
 
 
 def _extrapolate(table: LookupTable, abscissa: str, x, y, emod, x_factor,

@@ -10,7 +10,8 @@ from __future__ import annotations
 #: The warning classes, defined in :mod:`._warning_classes` (which
 #: imports dclab, 1-2.6 s) when first used: a conversion that issues no
 #: warning does not import dclab
-WARNINGS = ("HyperLUTWarning", "YoungsModulusLookupTableExceededWarning",
+WARNINGS = ("HyperLUTWarning", "LookupTableExceededWarning",
+            "YoungsModulusLookupTableExceededWarning",
             "TemperatureOutOfRangeWarning", "InvalidTemperatureWarning",
             "ExtrapolationWarning")
 

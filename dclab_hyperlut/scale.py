@@ -21,8 +21,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-#: Exponent of the length scale for each scaled abscissa feature
-LENGTH_EXPONENT = {"area_um": 2, "volume": 3}
+from .quantities import LENGTH_EXPONENTS, QUANTITIES, ScalingLaw
 
 
 def length_factor(feature: str, channel_width_in: float,
@@ -38,11 +37,10 @@ def length_factor(feature: str, channel_width_in: float,
     """
     if feature in ("deform", "circ"):
         return 1.0
-    try:
-        exponent = LENGTH_EXPONENT[feature]
-    except KeyError:
-        raise KeyError(f"No scaling rule for feature '{feature}'!") from None
-    return (channel_width_out / channel_width_in)**exponent
+    law = QUANTITIES[feature].law if feature in QUANTITIES else None
+    if law not in LENGTH_EXPONENTS:
+        raise KeyError(f"No scaling rule for feature '{feature}'!")
+    return (channel_width_out / channel_width_in)**LENGTH_EXPONENTS[law]
 
 
 def emodulus_factor(channel_width_in: float, channel_width_out: float,
@@ -68,6 +66,39 @@ def emodulus_factor(channel_width_in: float, channel_width_out: float,
     return (flow_rate_out / flow_rate_in) \
         * np.divide(viscosity_out, viscosity_in) \
         * (channel_width_in / channel_width_out)**3
+
+
+def quantity_factor(law: ScalingLaw, channel_width_in: float,
+                    channel_width_out: float, flow_rate_in: float,
+                    flow_rate_out: float, viscosity_in: float,
+                    viscosity_out: float | npt.NDArray
+                    ) -> float | npt.NDArray:
+    """Factor that converts a record quantity between two experiments,
+    by its scaling law (:mod:`.quantities`)
+
+    Parameters
+    ----------
+    law
+        "stress" (:func:`emodulus_factor`), "invariant" (1), "length",
+        "area", "volume" (``(W_out/W_in)^1, ^2, ^3``) or "speed"
+        (``(Q_out/Q_in) (W_in/W_out)^2``)
+    channel_width_in, channel_width_out, flow_rate_in, flow_rate_out, viscosity_in, viscosity_out
+        As in :func:`emodulus_factor`
+    """
+    if law == "stress":
+        return emodulus_factor(channel_width_in, channel_width_out,
+                               flow_rate_in, flow_rate_out, viscosity_in,
+                               viscosity_out)
+    if law == "invariant":
+        return 1.0
+    if law == "speed":
+        return (flow_rate_out / flow_rate_in) \
+            * (channel_width_in / channel_width_out)**2
+    try:
+        exponent = LENGTH_EXPONENTS[law]
+    except KeyError:
+        raise ValueError(f"Unknown scaling law {law!r}!") from None
+    return (channel_width_out / channel_width_in)**exponent
 
 
 def scale_feature(feature: str, data: npt.ArrayLike,

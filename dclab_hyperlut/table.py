@@ -23,6 +23,7 @@ from ._version import __version__
 from .errors import LUTError, LUTFormatError
 from .grid import DEFAULT_SHAPE, RegularGrid
 from .grid_cache import cached_grid
+from .quantities import UNITS
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -35,10 +36,6 @@ Source = Literal["lut_data", "dclab", "file"]
 HDF5_FORMAT = "dclab-hyperlut lookup table"
 HDF5_FORMAT_VERSION = 1
 
-#: Units of the record columns
-UNITS = {"area_um": "um^2", "volume": "um^3", "deform": "",
-         "emodulus": "kPa", "inert_ratio": "", "cell_speed": "m/s",
-         "radius": "um"}
 
 #: Abscissa features a table can be looked up with
 ABSCISSAE = ("area_um", "volume")
@@ -226,9 +223,11 @@ class LookupTable:
         return np.ascontiguousarray(self._columns[name])
 
     def grid(self, abscissa: str = "area_um",
-             shape: tuple[int, int] = DEFAULT_SHAPE) -> RegularGrid:
-        """Regular grid of the table, built on first use and cached (in
-        memory, and on disk between processes: :mod:`.grid_cache`)
+             shape: tuple[int, int] = DEFAULT_SHAPE,
+             quantity: str = "emodulus") -> RegularGrid:
+        """Regular grid of one of the table's columns over (abscissa,
+        deformation), built on first use and cached (in memory, and on
+        disk between processes: :mod:`.grid_cache`)
 
         Parameters
         ----------
@@ -236,19 +235,34 @@ class LookupTable:
             "area_um" or "volume"
         shape
             Number of grid nodes (abscissa, deformation)
+        quantity
+            The column looked up (default: the Young's modulus); the
+            records where it is NaN are left out, so that its support
+            is the convex hull of the others
         """
         if abscissa not in self.abscissae:
             raise LUTError(
                 f"Table '{self.identifier}' has no '{abscissa}' axis "
                 f"(it has {', '.join(self.abscissae)})!")
-        key = (abscissa, tuple(shape))
+        if quantity not in self.columns or quantity in (abscissa, "deform"):
+            raise LUTError(
+                f"Table '{self.identifier}' has no record quantity "
+                f"'{quantity}' (it has "
+                f"{', '.join(self.quantities(abscissa))})!")
+        key = (abscissa, tuple(shape), quantity)
         with self._lock:
             if key not in self._grids:
-                self._grids[key] = cached_grid(self.column(abscissa),
-                                               self.column("deform"),
-                                               self.column("emodulus"),
-                                               shape=shape)
+                z = self.column(quantity)
+                keep = np.isfinite(z)
+                self._grids[key] = cached_grid(self.column(abscissa)[keep],
+                                               self.column("deform")[keep],
+                                               z[keep], shape=shape)
             return self._grids[key]
+
+    def quantities(self, abscissa: str = "area_um") -> list[str]:
+        """The columns that can be looked up over (`abscissa`,
+        deformation): all but those two"""
+        return [c for c in self.columns if c not in (abscissa, "deform")]
 
     def info(self) -> dict[str, Any]:
         """Summary for listings (``dclab-hyperlut luts``)"""
