@@ -23,7 +23,7 @@ _EXPORTS = {
     "available_tables": "catalog", "default_lut": "catalog",
     "load_table": "catalog", "register_with_dclab": "catalog",
     "get_emodulus": "compute", "get_quantity": "compute",
-    "emodulus": "dataset",
+    "emodulus": "dataset", "event_quantities": "dataset",
     "DatasetError": "errors", "ExtrapolationWarning": "errors",
     "HyperLUTWarning": "errors", "InvalidTemperatureWarning": "errors",
     "LUTError": "errors", "LookupTableExceededWarning": "errors",

@@ -102,7 +102,9 @@ def _maybe_register(dclab_executed: bool = False) -> None:
         _running = True
     try:
         from .catalog import register_with_dclab
+        from .dclab_features import register
         register_with_dclab()
+        register()
     except Exception as exc:  # never break the import that triggered it
         warnings.warn("dclab-hyperlut could not register its tables with "
                       f"dclab ({type(exc).__name__}: {exc}); call "

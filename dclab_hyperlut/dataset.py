@@ -1,4 +1,5 @@
-"""Young's modulus of an RT-DC dataset (dclab's ``RTDCBase``)
+"""Young's modulus and the other record quantities of an RT-DC dataset
+(dclab's ``RTDCBase``)
 
 Settings come, in this order, from the arguments, from
 ``ds.config["calculation"]`` (dclab's "emodulus ..." keys) and from the
@@ -7,17 +8,21 @@ measurement's metadata (setup, imaging) and features (``temp``).
 from __future__ import annotations
 
 import pathlib
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
-from .catalog import default_lut
-from .compute import get_emodulus
+from .catalog import default_lut, load_table
+from .compute import QUANTITY_TABLE, get_emodulus, get_quantity
 from .errors import DatasetError
+from .quantities import QUANTITIES
 from .table import LookupTable
 from .viscosity import (KNOWN_MEDIA, PowerLaw, ViscosityModel,
                         canonical_medium, temperature_problem)
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Viscosity model when neither the caller nor the dataset names one
 #: (DCscope's default; dclab's ancillary falls back to herold-2017)
@@ -38,9 +43,51 @@ def require_features(ds, features=("area_um", "deform")) -> None:
             raise DatasetError(f"the measurement has no '{feat}' feature")
 
 
+def _name(ds) -> str:
+    return getattr(ds, "path", None) or getattr(ds, "identifier", "dataset")
+
+
+def resolve_scene(ds, lut_data=None, channel_width=None, flow_rate=None,
+                  px_um=None, default_table=None) -> dict[str, Any]:
+    """The table, channel width, flow rate and pixel size of a dataset
+    (the keyword arguments of :func:`get_quantity` for a quantity that
+    does not depend on the medium)
+
+    The table: `lut_data`, else ``[calculation] emodulus lut``, else
+    `default_table` (None: :func:`dclab_hyperlut.default_lut`).
+
+    Raises
+    ------
+    DatasetError
+        For a reservoir measurement, or when a setting is missing from
+        both the arguments and the dataset
+    """
+    name = _name(ds)
+    region = _config(ds, "setup", "chip region")
+    if region is not None and str(region).lower() == "reservoir":
+        raise DatasetError(
+            f"{name}: reservoir measurement: the Young's modulus is only "
+            "defined for channel measurements (as in dclab)!")
+    calc = ds.config["calculation"] if "calculation" in ds.config else {}
+    lut_data = (lut_data or calc.get("emodulus lut") or default_table
+                or default_lut())
+    out = {"lut_data": lut_data}
+    for key, value, section, meta_key, unit in (
+            ("channel_width", channel_width, "setup", "channel width", "µm"),
+            ("flow_rate", flow_rate, "setup", "flow rate", "µL/s"),
+            ("px_um", px_um, "imaging", "pixel size", "µm")):
+        if value is None:
+            value = _config(ds, section, meta_key)
+        if value is None:
+            raise DatasetError(f"{name}: [{section}] '{meta_key}' [{unit}] "
+                               "is not in the metadata; give it explicitly!")
+        out[key] = value
+    return out
+
+
 def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
                      visc_model=None, channel_width=None, flow_rate=None,
-                     px_um=None) -> dict[str, Any]:
+                     px_um=None, default_table=None) -> dict[str, Any]:
     """The keyword arguments of :func:`get_emodulus` for a dataset
 
     Also returns, under "temperature_source", where the temperature
@@ -60,27 +107,11 @@ def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
         it is: its bad events become NaN in :func:`get_emodulus`, with
         an :class:`~dclab_hyperlut.errors.InvalidTemperatureWarning`
     """
-    name = getattr(ds, "path", None) or getattr(ds, "identifier", "dataset")
-    region = _config(ds, "setup", "chip region")
-    if region is not None and str(region).lower() == "reservoir":
-        raise DatasetError(
-            f"{name}: reservoir measurement: the Young's modulus is only "
-            "defined for channel measurements (as in dclab)!")
+    name = _name(ds)
+    out = resolve_scene(ds, lut_data=lut_data, channel_width=channel_width,
+                        flow_rate=flow_rate, px_um=px_um,
+                        default_table=default_table)
     calc = ds.config["calculation"] if "calculation" in ds.config else {}
-    lut_data = lut_data or calc.get("emodulus lut") or default_lut()
-
-    out = {"lut_data": lut_data}
-    for key, value, section, meta_key, unit in (
-            ("channel_width", channel_width, "setup", "channel width", "µm"),
-            ("flow_rate", flow_rate, "setup", "flow rate", "µL/s"),
-            ("px_um", px_um, "imaging", "pixel size", "µm")):
-        if value is None:
-            value = _config(ds, section, meta_key)
-        if value is None:
-            raise DatasetError(f"{name}: [{section}] '{meta_key}' [{unit}] "
-                               "is not in the metadata; give it explicitly!")
-        out[key] = value
-
     if medium is None:
         if calc.get("emodulus viscosity") is not None and \
                 str(calc.get("emodulus medium", "other")).lower() == "other":
@@ -197,3 +228,57 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
     return get_emodulus(deform=np.asarray(ds["deform"]),
                         area_um=np.asarray(ds["area_um"]),
                         extrapolate=extrapolate, method=method, **kw)
+
+
+def event_quantities(ds, names: list[str] | None = None,
+                     lut_data: str | pathlib.Path | LookupTable | None = None,
+                     **settings) -> "pd.DataFrame":
+    """The record quantities of a table at every event of a dataset
+
+    Parameters
+    ----------
+    ds
+        A dclab dataset
+    names
+        Record quantities (default: all the table carries but its axes,
+        the Young's modulus included)
+    lut_data
+        Table (default: ``[calculation] emodulus lut``, else
+        ``HE-3D-NGS-26``); one of this package's (dclab's carry the
+        modulus alone)
+    settings
+        `medium`, `temperature`, `visc_model`, `channel_width`,
+        `flow_rate`, `px_um`, `method`: as in :func:`emodulus` (the
+        medium and the temperature only matter for stresses)
+
+    Returns
+    -------
+    quantities
+        One row per event (unfiltered), one column per quantity, NaN
+        outside the table; ``attrs["units"]`` maps each column to its
+        unit, ``attrs["lut"]`` names the table
+    """
+    import pandas as pd
+    method = settings.pop("method", "bilinear")
+    scene = {k: settings.pop(k, None)
+             for k in ("channel_width", "flow_rate", "px_um")}
+    medium = {k: settings.pop(k, None)
+              for k in ("medium", "temperature", "visc_model")}
+    if settings:
+        raise TypeError(f"Unknown settings: {', '.join(settings)}")
+    kw = resolve_scene(ds, lut_data=lut_data, default_table=QUANTITY_TABLE,
+                       **scene)
+    table = load_table(kw["lut_data"])
+    names = list(table.quantities() if names is None else names)
+    if any(QUANTITIES.get(n) and QUANTITIES[n].law == "stress"
+           for n in names):
+        kw = resolve_settings(ds, lut_data=table, **scene, **medium)
+        kw.pop("temperature_source")
+    kw["lut_data"] = table
+    require_features(ds)
+    deform, area = np.asarray(ds["deform"]), np.asarray(ds["area_um"])
+    frame = pd.DataFrame({n: get_quantity(n, deform, area, method=method,
+                                          **kw) for n in names})
+    frame.attrs["units"] = {n: QUANTITIES[n].unit for n in names}
+    frame.attrs["lut"] = table.identifier
+    return frame

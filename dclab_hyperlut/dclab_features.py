@@ -1,0 +1,111 @@
+"""The record quantities as dclab plugin features (``ds["lut_volume"]``)
+
+``import dclab_hyperlut`` registers them with dclab when dclab is
+imported (with the tables, :mod:`._dclab_hook`). Like dclab's
+``emodulus`` they are computed from the dataset's ``[calculation]
+emodulus lut``, ``[setup]`` channel width and flow rate and
+``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`;
+they exist for a dataset whose table carries them (this package's
+tables, not dclab's).
+
+DCscope loads plugin features from a recipe file
+(:data:`RECIPE`, ``dclab_hyperlut/recipes/dclab_hyperlut_features.py``),
+which hands this module's features to dclab anew.
+"""
+from __future__ import annotations
+
+import pathlib
+
+#: dclab feature name -> (record quantity, label)
+FEATURES = {
+    "lut_volume": ("volume", "Volume from the LUT [µm³]"),
+    "lut_inert_ratio": ("inert_ratio", "Inertia ratio from the LUT"),
+    "lut_cell_speed": ("cell_speed", "Cell speed from the LUT [m/s]"),
+    "lut_radius": ("radius", "Stress-free radius from the LUT [µm]"),
+}
+
+#: The recipe file for DCscope's "Plugin features" preferences
+RECIPE = pathlib.Path(__file__).parent / "recipes" \
+    / "dclab_hyperlut_features.py"
+
+_CONFIG = [["calculation", ["emodulus lut"]],
+           ["setup", ["channel width", "flow rate"]],
+           ["imaging", ["pixel size"]]]
+
+
+def _table_of(ds):
+    """The dataset's ``[calculation] emodulus lut`` if it carries every
+    feature's quantity, else None"""
+    from .catalog import load_table
+    from .errors import LUTError
+    try:
+        table = load_table(ds.config["calculation"]["emodulus lut"])
+    except (KeyError, LUTError):
+        return None
+    needed = {q for q, _ in FEATURES.values()}
+    return table if needed <= set(table.quantities()) else None
+
+
+def available(ds):
+    """dclab's availability check: the table's identifier (hashable, for
+    dclab's cache of computed features), or False"""
+    table = _table_of(ds)
+    return False if table is None else table.identifier
+
+
+def compute(ds) -> dict:
+    """Every feature of :data:`FEATURES` for every event of `ds`"""
+    from .dataset import event_quantities
+    frame = event_quantities(ds, names=[q for q, _ in FEATURES.values()],
+                             lut_data=_table_of(ds))
+    return {name: frame[q].to_numpy() for name, (q, _) in FEATURES.items()}
+
+
+def recipe_info() -> dict:
+    """dclab's plugin ``info`` dictionary for :data:`FEATURES`"""
+    from ._version import __version__
+    from .quantities import QUANTITIES
+    names = list(FEATURES)
+    return {
+        "method": compute,
+        "description": "Quantities of the cell's steady state from a "
+                       "dclab-hyperlut lookup table",
+        "long description": "\n".join(
+            f"{name}: {QUANTITIES[q].description}"
+            for name, (q, _) in FEATURES.items()),
+        "feature names": names,
+        "feature labels": [FEATURES[n][1] for n in names],
+        "features required": ["area_um", "deform"],
+        "config required": _CONFIG,
+        "method check required": available,
+        "scalar feature": [True] * len(names),
+        "version": __version__,
+    }
+
+
+def register() -> list:
+    """Register the features with dclab (idempotent)
+
+    Returns
+    -------
+    features
+        The ``PlugInFeature`` instances of this module's features
+    """
+    from dclab.rtdc_dataset.feat_anc_plugin import PlugInFeature
+    mine = [f for f in PlugInFeature.features
+            if isinstance(f, PlugInFeature) and f.feature_name in FEATURES]
+    if mine:
+        return mine
+    info = recipe_info()
+    return [PlugInFeature(name, info) for name in info["feature names"]]
+
+
+def unregister() -> None:
+    """Remove this module's features from dclab (before a recipe file
+    registers them again)"""
+    from dclab.rtdc_dataset.feat_anc_plugin.plugin_feature import (
+        PlugInFeature, remove_plugin_feature)
+    for feature in list(PlugInFeature.features):
+        if isinstance(feature, PlugInFeature) \
+                and feature.feature_name in FEATURES:
+            remove_plugin_feature(feature)

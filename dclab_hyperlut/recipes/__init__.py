@@ -1,0 +1,1 @@
+"""Recipe files for dclab and DCscope (see :mod:`dclab_hyperlut.dclab_features`)"""
