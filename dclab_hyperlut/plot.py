@@ -5,7 +5,11 @@ bilinear function the lookup uses), scaled with Mietke's rules to the
 conditions of each measurement (channel width, flow rate, viscosity) or
 drawn at the table's reference conditions. Measurements are shown as
 area against pixelation-corrected deformation, the coordinates the
-lookup uses.
+lookup uses, or against the inertia ratio (``y="inert_ratio"``): the
+lines are then the images of the same contours, each point mapped to
+the table's inertia ratio there (an invariant of Mietke's scaling), and
+the events show their ``inert_ratio_raw`` (the table's definition: the
+moments of the contour, not of its convex hull).
 """
 from __future__ import annotations
 
@@ -19,7 +23,9 @@ import numpy as np
 from . import pxcorr, scale
 from .catalog import default_lut, load_table
 from .compute import get_viscosity_for
-from .dataset import resolve_settings
+from .dataset import require_features, resolve_settings
+from .errors import LUTError
+from .lookup import bilinear_lookup
 
 #: Default isoelasticity levels [kPa]
 DEFAULT_LEVELS = (0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0)
@@ -36,10 +42,15 @@ ZOOM_MARGIN = 0.08
 LABEL_CLEARANCE = 0.04
 
 Zoom = Literal["data", "table"]
+Ordinate = Literal["deform", "inert_ratio"]
+
+#: The events' feature and the axis label of each ordinate
+ORDINATES = {"deform": ("deform", "Deformation [-]"),
+             "inert_ratio": ("inert_ratio_raw", "Inertia ratio [-]")}
 
 
 def data_limits(area: np.ndarray, deform: np.ndarray,
-                table_area: tuple[float, float]
+                table_area: tuple[float, float], zero: bool = True
                 ) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits that show a measurement's events
 
@@ -55,6 +66,9 @@ def data_limits(area: np.ndarray, deform: np.ndarray,
         The finite events [µm²], [-]
     table_area
         The table's area range at the panel's conditions [µm²]
+    zero
+        Let the ordinate start at 0 (the deformation; not the inertia
+        ratio)
 
     Returns
     -------
@@ -68,8 +82,8 @@ def data_limits(area: np.ndarray, deform: np.ndarray,
     xlim = (max(lo_a - ZOOM_MARGIN * span_a, min(table_area[0], lo_a)),
             min(hi_a + ZOOM_MARGIN * span_a, max(table_area[1], hi_a)))
     y0 = lo_d - ZOOM_MARGIN * span_d
-    ylim = (0.0 if 0 <= lo_d <= span_d or y0 >= 0 and lo_d >= 0 else y0,
-            hi_d + ZOOM_MARGIN * span_d)
+    at_zero = zero and (0 <= lo_d <= span_d or y0 >= 0 and lo_d >= 0)
+    ylim = (0.0 if at_zero else y0, hi_d + ZOOM_MARGIN * span_d)
     return xlim, ylim
 
 
@@ -129,12 +143,57 @@ def isoelastics(lut_data=None, channel_width: float | None = None,
     return area, y, grid.padded[1:-1, 1:-1].T * factor
 
 
+def _contour_lines(area, deform, emod, levels) -> dict:
+    """Level -> the isoline's pieces, (n, 2) arrays of (area, D)"""
+    import contourpy
+    gen = contourpy.contour_generator(area, deform, emod)
+    return {lev: [np.asarray(seg) for seg in gen.lines(lev)]
+            for lev in levels}
+
+
+def _mapped_lines(table, lines: dict, quantity: str, channel_width: float
+                  ) -> tuple[dict, tuple[float, float]]:
+    """The lines with each point's D replaced by the table's `quantity`
+    there (an invariant of the scaling), and the quantity's range"""
+    grid = table.grid("area_um", quantity=quantity)
+    x_factor = scale.length_factor("area_um", channel_width,
+                                   table.channel_width)
+    out = {}
+    for lev, segs in lines.items():
+        out[lev] = []
+        for seg in segs:
+            x = np.ascontiguousarray(seg[:, 0])
+            q = bilinear_lookup(grid, x, np.ascontiguousarray(seg[:, 1]),
+                                x_factor=x_factor)
+            ok = np.isfinite(q)
+            if ok.sum() > 1:
+                out[lev].append(np.column_stack([x[ok], q[ok]]))
+    values = grid.padded[np.isfinite(grid.padded)]
+    span = values.max() - values.min()
+    return out, (values.min() - 0.05 * span, values.max() + 0.05 * span)
+
+
+def _label(ax, seg, level, xlim, ylim):
+    """A line's label on a white ground at three quarters of its points
+    within the axes, where the lines fan out (None if none is within
+    them)"""
+    ok = ((seg[:, 0] >= xlim[0]) & (seg[:, 0] <= xlim[1])
+          & (seg[:, 1] >= ylim[0]) & (seg[:, 1] <= ylim[1]))
+    if not ok.any():
+        return None
+    x, y = seg[ok][(3 * (ok.sum() - 1)) // 4]
+    return ax.text(x, y, f"{level:g}", fontsize=7, ha="center",
+                   va="center", zorder=4,
+                   bbox={"facecolor": "white", "edgecolor": "none",
+                         "pad": 0.6, "alpha": 0.85})
+
+
 def figure(paths: list[str | os.PathLike] = (),
            lut_data: str | None = None,
            levels: list[float] | None = None,
            temperature: float | None = None,
            visc_model: str | None = None,
-           zoom: Zoom = "data"):
+           zoom: Zoom = "data", y: Ordinate = "deform"):
     """A matplotlib figure of a table's isoelasticity lines over
     measurements
 
@@ -156,6 +215,9 @@ def figure(paths: list[str | os.PathLike] = (),
         (:func:`data_limits`; the legend says how many fall outside);
         "table": the table's extent. A panel without events shows the
         table's extent.
+    y
+        The ordinate: "deform" (pixelation-corrected) or "inert_ratio"
+        (the table's own inertia ratio, which it must carry)
 
     Returns
     -------
@@ -166,6 +228,13 @@ def figure(paths: list[str | os.PathLike] = (),
     plt = _pyplot()
     lut_data = lut_data or default_lut()
     table = load_table(lut_data)
+    if y not in ORDINATES:
+        raise ValueError(f"`y` must be one of {', '.join(ORDINATES)}, got "
+                         f"{y!r}!")
+    if y != "deform" and y not in table.quantities():
+        raise LUTError(f"Table '{table.identifier}' has no '{y}' records "
+                       "(dclab's tables carry the modulus alone)")
+    feature = ORDINATES[y][0]
     levels = sorted(levels or [e for e in DEFAULT_LEVELS])
     panels = []
     for path in paths:
@@ -178,9 +247,10 @@ def figure(paths: list[str | os.PathLike] = (),
                 visc = float(np.nanmedian(get_viscosity_for(
                     kw["medium"], kw["channel_width"], kw["flow_rate"],
                     kw["temperature"], kw["visc_model"])))
+            require_features(ds, ("area_um", feature))
             area = np.asarray(ds["area_um"], dtype=float)
-            deform = np.asarray(ds["deform"], dtype=float)
-            if kw["px_um"]:
+            deform = np.asarray(ds[feature], dtype=float)
+            if kw["px_um"] and y == "deform":
                 deform = deform - pxcorr.corr_deform_with_area_um(
                     area, kw["px_um"])
             panels.append({
@@ -206,14 +276,20 @@ def figure(paths: list[str | os.PathLike] = (),
             lut_data, panel["channel_width"], panel["flow_rate"],
             panel["viscosity"])
         inside = np.isfinite(emod)
+        lines = _contour_lines(area, deform, emod, levels)
         table_area = (area.min(), area.max())
-        table_deform = (0.0, deform[inside.any(axis=1)].max() * 1.1)
-        xlim, ylim = table_area, table_deform
+        if y == "deform":
+            table_y = (0.0, deform[inside.any(axis=1)].max() * 1.1)
+        else:
+            lines, table_y = _mapped_lines(table, lines, y,
+                                           panel["channel_width"])
+        xlim, ylim = table_area, table_y
         if panel["area"] is not None:
             ok = np.isfinite(panel["area"]) & np.isfinite(panel["deform"])
             a, d = panel["area"][ok], panel["deform"][ok]
             if zoom == "data" and a.size:
-                xlim, ylim = data_limits(a, d, table_area)
+                xlim, ylim = data_limits(a, d, table_area,
+                                         zero=y == "deform")
             outside = _outside(a, d, xlim, ylim)
             label = f"events ({a.size}" + (
                 f", {outside} outside the axes)" if outside else ")")
@@ -225,23 +301,24 @@ def figure(paths: list[str | os.PathLike] = (),
                 size = 5 if a.size <= 300 else 3
                 ax.plot(a, d, "o", color="0.15", ms=size, alpha=0.75,
                         mec="none", label=label, zorder=3)
-        cs = ax.contour(area, deform, emod, levels=levels, colors=colors,
-                        linewidths=1.2)
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
-        drawn |= {lev for lev, segs in zip(cs.levels, cs.allsegs)
-                  if any(_outside(seg[:, 0], seg[:, 1], xlim, ylim)
-                         < len(seg) for seg in segs if len(seg) > 1)}
-        # labels on a white ground, the lines not cut (a label removed
-        # at the frame leaves no gap)
-        texts = ax.clabel(cs, fmt="%g", fontsize=7, inline=False)
-        for text in texts:
-            text.set_bbox({"facecolor": "white", "edgecolor": "none",
-                           "pad": 0.6, "alpha": 0.85})
-        _drop_labels_at_the_frame(ax, texts)
+        texts = []
+        for lev, col in zip(levels, colors):
+            shown = [seg for seg in lines[lev] if len(seg) > 1 and
+                     _outside(seg[:, 0], seg[:, 1], xlim, ylim) < len(seg)]
+            for seg in shown:
+                ax.plot(seg[:, 0], seg[:, 1], color=col, lw=1.2)
+            if shown:
+                drawn.add(lev)
+                texts.append(_label(ax, max(shown, key=len), lev, xlim,
+                                    ylim))
+        _drop_labels_at_the_frame(ax, [t for t in texts if t is not None])
         ax.set_xlabel("Area [µm²]")
-        ax.set_ylabel("Deformation, pixelation-corrected [-]"
-                      if panel["area"] is not None else "Deformation [-]")
+        if y == "deform" and panel["area"] is not None:
+            ax.set_ylabel("Deformation, pixelation-corrected [-]")
+        else:
+            ax.set_ylabel(ORDINATES[y][1])
         ax.set_title(f"{panel['title']}\n{table.identifier}, "
                      f"{panel['channel_width']:g} µm, "
                      f"{panel['flow_rate']:g} µL/s, "
@@ -265,7 +342,7 @@ def plot(paths: list[str | os.PathLike] = (),
          levels: list[float] | None = None,
          temperature: float | None = None,
          visc_model: str | None = None,
-         zoom: Zoom = "data") -> pathlib.Path:
+         zoom: Zoom = "data", y: Ordinate = "deform") -> pathlib.Path:
     """Write a PNG of a table's isoelasticity lines over measurements
 
     Parameters are those of :func:`figure`, and `output`, the PNG file.
@@ -276,7 +353,8 @@ def plot(paths: list[str | os.PathLike] = (),
         The written file
     """
     fig = figure(paths, lut_data=lut_data, levels=levels,
-                 temperature=temperature, visc_model=visc_model, zoom=zoom)
+                 temperature=temperature, visc_model=visc_model, zoom=zoom,
+                 y=y)
     output = pathlib.Path(output)
     fig.savefig(output, dpi=150)
     _pyplot().close(fig)

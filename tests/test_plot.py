@@ -102,3 +102,38 @@ def test_figure_zooms_to_the_events_and_lists_the_lines_drawn(tmp_path):
     assert label == (f"events (13, {n} outside the axes)" if n
                      else "events (13)")
     plt.close("all")
+
+
+def test_inertia_ratio_plane_passes_through_the_records(tmp_path, capsys,
+                                                       shared_rtdc):
+    """--y inert_ratio: the table's records with E within 1 % of a level
+    lie on that level's line in the (area, inertia ratio) plane (the
+    lines are the (area, D) contours mapped with the table's inertia
+    ratio); a table without inertia ratios is refused, naming it"""
+    import matplotlib.pyplot as plt
+    table = dh.load_table("HE-2D-NGS-26")
+    fig = figure([], lut_data="HE-2D-NGS-26", levels=[1.0], y="inert_ratio")
+    ax = fig.axes[0]
+    pts = np.concatenate([ln.get_xydata() for ln in ax.lines])
+    rec = table.records
+    near = rec[(np.abs(rec["emodulus"] / 1.0 - 1) < 0.01)
+               & (rec["area_um"] > 60)]
+    assert len(near) >= 10
+    for a, i in zip(near["area_um"], near["inert_ratio"]):
+        k = np.argmin(np.abs(pts[:, 0] - a))
+        assert abs(pts[k, 0] - a) < 1.0
+        assert pts[k, 1] == pytest.approx(i, abs=0.01)
+    assert ax.get_ylabel() == "Inertia ratio [-]"
+    with pytest.raises(dh.LUTError, match="'HE-3D-FEM-22' has no "
+                                          "'inert_ratio' records"):
+        figure([], lut_data="HE-3D-FEM-22", y="inert_ratio")
+    real = shared_rtdc("fmt-hdf5_reference_2025")
+    assert cli.main(["plot", "-o", str(tmp_path / "i.png"), "--lut",
+                     "HE-2D-NGS-26", "--y", "inert_ratio", str(real)]) == 0
+    # the example's events have no contour
+    assert cli.main(["plot", "-o", str(tmp_path / "j.png"), "--lut",
+                     "HE-2D-NGS-26", "--y", "inert_ratio",
+                     str(write_example_rtdc(tmp_path / "m.rtdc", size=50))]
+                    ) == 1
+    assert "has no 'inert_ratio_raw' feature" in capsys.readouterr().err
+    plt.close("all")

@@ -26,6 +26,12 @@ def add_parser(subparsers) -> None:
     ap.add_argument("--zoom", choices=["data", "table"], default="data",
                     help="axes of a measurement's panel: its events "
                          "(default) or the table's extent")
+    ap.add_argument("--y", choices=["deform", "inert_ratio"],
+                    default="deform",
+                    help="ordinate: the pixelation-corrected deformation "
+                         "(default) or the inertia ratio (the lines mapped "
+                         "with the table's own inertia ratio; the events' "
+                         "inert_ratio_raw)")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     ap.set_defaults(run=run)
 
@@ -36,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         out = plot(args.paths, output=args.output, lut_data=args.lut,
                    levels=args.levels, temperature=args.temperature,
-                   visc_model=args.viscosity_model, zoom=args.zoom)
+                   visc_model=args.viscosity_model, zoom=args.zoom,
+                   y=args.y)
     except Exception as exc:
         if args.debug:
             raise
