@@ -2,8 +2,9 @@
 
 Resolution order of a table given by name or path, as in dclab's
 ``get_lut_path``: an existing file path first, then this package's
-tables (lut_data/), then dclab's built-in tables, then tables registered
-with dclab (``register_lut``).
+tables (lut_data/) and the user's own (:func:`user_tables_dir`), then
+dclab's built-in tables, then tables registered with dclab
+(``register_lut``).
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import os
 import pathlib
 import tempfile
 import threading
+import warnings
 
 from ._dclab_light import dclab_folder, dclab_imported
 from .errors import LUTError
@@ -33,9 +35,42 @@ def lut_data_dir() -> pathlib.Path:
     return pathlib.Path(str(resources.files("dclab_hyperlut.lut_data")))
 
 
+#: Environment variable naming the folder of the user's own tables
+USER_TABLES_ENV = "DCLAB_HYPERLUT_TABLES"
+
+
+def user_tables_dir() -> pathlib.Path:
+    """Folder of the user's own tables (``dclab-hyperlut table``):
+    ``$DCLAB_HYPERLUT_TABLES``, else
+    ``$XDG_DATA_HOME/dclab-hyperlut/tables`` or
+    ``~/.local/share/dclab-hyperlut/tables``"""
+    base = os.environ.get(USER_TABLES_ENV)
+    if base:
+        return pathlib.Path(base)
+    xdg = os.environ.get("XDG_DATA_HOME") or os.path.join(
+        os.path.expanduser("~"), ".local", "share")
+    return pathlib.Path(xdg) / "dclab-hyperlut" / "tables"
+
+
+def _source_of(path: pathlib.Path) -> str:
+    """The source of a table file: "user" in :func:`user_tables_dir`,
+    else "lut_data"
+    """
+    return "user" if path.parent == user_tables_dir() else "lut_data"
+
+
 def lut_data_files() -> dict[str, pathlib.Path]:
-    """This package's tables: identifier -> HDF5 file"""
+    """This package's tables and the user's (:func:`user_tables_dir`):
+    identifier -> HDF5 file; a user table never shadows a shipped one"""
     files = {}
+    for path in sorted(user_tables_dir().glob("*.h5")):
+        try:
+            table = load_table(path, source="user")
+        except LUTError as exc:
+            warnings.warn(f"Skipping the user table {path}: {exc}",
+                          RuntimeWarning, stacklevel=2)
+            continue
+        files[table.identifier] = path
     for path in sorted(lut_data_dir().glob("*.h5")):
         table = load_table(path, source="lut_data")
         files[table.identifier] = path
@@ -107,7 +142,7 @@ def load_table(lut_data: str | pathlib.Path | tuple | LookupTable,
         ours = lut_data_files()
         if str(lut_data) in ours:
             path = ours[str(lut_data)]
-            source = source or "lut_data"
+            source = source or _source_of(path)
         else:
             try:
                 path = _dclab_lut_path(lut_data)
@@ -142,7 +177,7 @@ def _is_hdf5(path: pathlib.Path) -> bool:
 
 def available_tables() -> list[LookupTable]:
     """Every table this package can use: ours first, then dclab's"""
-    tables = [load_table(p, source="lut_data")
+    tables = [load_table(p, source=_source_of(p))
               for p in lut_data_files().values()]
     tables += [load_table(ident) for ident in dclab_identifiers()]
     return tables
@@ -189,7 +224,7 @@ def register_with_dclab(paths: list[pathlib.Path] | None = None
         paths = list(lut_data_files().values())
     out = {}
     for path in paths:
-        table = load_table(path, source="lut_data")
+        table = load_table(path, source=_source_of(path))
         ident = table.identifier
         if ident in dload.get_internal_lut_names_dict():
             raise LUTError(f"Table '{path}' uses the identifier '{ident}' of "

@@ -21,8 +21,8 @@ from . import errors, pxcorr, scale
 from .catalog import load_table
 from .errors import LUTError
 from .lookup import bilinear_lookup, exact_lookup
-from .table import LookupTable
 from .quantities import ScalingLaw, get_quantity_info
+from .table import LookupTable
 from .viscosity import PowerLaw, ViscosityModel, get_viscosity
 
 #: Fraction of NaN results above which

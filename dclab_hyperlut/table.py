@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 Geometry = Literal["cylinder", "square"]
 Material = Literal["neo-hookean", "linear-elastic"]
-Source = Literal["lut_data", "dclab", "file"]
+Source = Literal["lut_data", "user", "dclab", "file"]
 
 #: Identifier of our HDF5 format (root attribute "format")
 HDF5_FORMAT = "dclab-hyperlut lookup table"
@@ -126,7 +126,8 @@ class LookupTable:
         Free-form provenance: software, version, resolution, date,
         authors, publication, ...
     source
-        Where the table comes from: "lut_data", "dclab" or "file"
+        Where the table comes from: "lut_data" (shipped), "user" (the
+        user's tables folder), "dclab" or "file"
     path
         File the table was read from, if any
     meta

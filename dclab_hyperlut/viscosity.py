@@ -116,6 +116,38 @@ class PowerLaw:
                 raise ValueError(f"Power-law `{name}` must be a positive "
                                  f"finite number, got {value!r}!")
 
+    @classmethod
+    def from_medium(cls, medium: str, temperature: float) -> "PowerLaw":
+        """The power law of an MC-PBS medium at a temperature
+        (Büyükurgancı 2022 / Reichel 2023: ``m = A exp(lambda / T)``,
+        ``n = alpha T + beta``)
+
+        Parameters
+        ----------
+        medium
+            An MC-PBS medium (a key of :const:`B22_MEDIA` or an alias)
+        temperature
+            Temperature [°C], within the model's range
+
+        Raises
+        ------
+        ValueError
+            For another medium or a temperature without a viscosity
+        """
+        name = canonical_medium(medium)
+        if name not in B22_MEDIA:
+            raise ValueError(f"No power law for the medium {medium!r}: "
+                             f"known are {', '.join(B22_MEDIA)} (give "
+                             "another fluid's viscosity or power law)!")
+        problem = temperature_problem("buyukurganci-2022", temperature)
+        if problem:
+            raise ValueError(f"Temperature {temperature!r}: {problem}")
+        check_temperature("buyukurganci-2022", temperature)
+        a, beta = B22_MEDIA[name]
+        kelvin = float(temperature) + 273.15
+        return cls(m=float(a * np.exp(B22_LAMBDA / kelvin)),
+                   n=float(B22_ALPHA * kelvin + beta))
+
     def apparent_viscosity(self, channel_width: float, flow_rate: float
                            ) -> float:
         """Apparent viscosity [mPa s] in a square channel

@@ -96,3 +96,70 @@ def test_cli_campaign_bad_scene(tmp_path, capsys):
     code = cli.main(["campaign", str(tmp_path / "s.h5"), "--r-max", "12",
                      "--no-progress"])
     assert code == 1 and "does not fit" in capsys.readouterr().err
+
+
+def test_cli_table_for_a_scene_of_ones_own(tmp_path, monkeypatch, capsys):
+    """`table`: the medium's power law at its temperature, the campaign
+    into OUTPUT's run store (resumed), the table built and installed in
+    the user's tables folder, usable by identifier at once and in a new
+    process; a shipped identifier or a medium without temperature is
+    refused"""
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    import dclab_hyperlut as dh
+    from dclab_hyperlut.viscosity import PowerLaw
+    real = campaign_mod.run_campaign
+    seen = {}
+
+    def fake_campaign(store, scene, radii, emoduli, **kw):
+        seen.update(kw, scene=scene, store=store)
+        kw.pop("executor")
+        with ThreadPoolExecutor(2) as pool:
+            return real(store, scene, radii, emoduli, executor=pool,
+                        runner=FakeRunner(), **kw)
+    monkeypatch.setattr(campaign_mod, "run_campaign", fake_campaign)
+    folder = tmp_path / "tables"
+    monkeypatch.setenv("DCLAB_HYPERLUT_TABLES", str(folder))
+    out = tmp_path / "my-scene.h5"
+    args = ["table", "--geometry", "cylinder", "--channel-width", "30",
+            "--flow-rate", "0.16", "--medium", "0.49% MC-PBS",
+            "--temperature", "25", "--resolution", "coarse", "-o", str(out),
+            "--radii", "4", "--emoduli", "6", "--e-min", "0.5",
+            "--min-runs", "5", "--no-progress"]
+    assert cli.main(args) == 0
+    text = capsys.readouterr().out
+    law = PowerLaw.from_medium("0.49% MC-PBS", 25)
+    assert seen["scene"].fluid == Fluid("power-law", m=law.m, n=law.n)
+    assert seen["scene"].channel_width == 30
+    assert str(seen["store"]).endswith("my-scene.runs.h5")
+    ident = text.split("installed as ")[1].split()[0]
+    assert ident.startswith("HE-2D-Myscene-")
+    assert (folder / f"{ident}.h5").exists()
+    table = dh.load_table(ident)
+    assert table.source == "user" and table.channel_width == 30
+    rec = table.records.iloc[len(table.records) // 2]
+    e = dh.get_emodulus(rec["deform"], rec["area_um"], lut_data=ident,
+                        channel_width=30, flow_rate=0.16, px_um=0,
+                        medium=table.reference_viscosity, temperature=None,
+                        visc_model=None)
+    # the interpolant passes through its records (grid tolerance 3e-4)
+    assert np.isclose(e, rec["emodulus"], rtol=3e-4)
+    assert cli.main(args) == 0  # resumed: nothing to run again
+    assert "0 of 0 runs stored" in capsys.readouterr().out
+    # a new process finds it by identifier, and so does dclab
+    code = ("import dclab_hyperlut, dclab\n"
+            "from dclab.features.emodulus.load import EXTERNAL_LUTS\n"
+            f"print({ident!r} in EXTERNAL_LUTS)")
+    res = subprocess.run([sys.executable, "-c", code], text=True,
+                         capture_output=True, timeout=120)
+    assert res.stdout.strip() == "True", res.stderr
+    for bad, error in ((["--identifier", "HE-2D-NGS-26"], "shipped table"),
+                       (["--temperature", "nan"], "Temperature nan")):
+        assert cli.main(args + bad) == 1
+        assert error in capsys.readouterr().err
+    no_temp = [a for a in args if a not in ("--temperature", "25")]
+    assert cli.main(no_temp) == 1
+    assert "--medium needs --temperature" in capsys.readouterr().err

@@ -9,10 +9,10 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import make_table
-
 import dclab_hyperlut as hl
 from dclab_hyperlut import dclab_features, errors, pxcorr
+
+from conftest import make_table
 
 BLOOD = "fmt-hdf5_image-mask-blood_2021"
 

@@ -7,10 +7,10 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import make_table
-
 import dclab_hyperlut as hl
 from dclab_hyperlut import errors, pxcorr, quantities, scale
+
+from conftest import make_table
 
 
 def linear(area, deform):

@@ -515,6 +515,7 @@ def test_rim_band_refines_the_rear_rim_only():
     medium mesh): the interface's edges there at most 1.15 h_rim
     (median), elsewhere near h_cell; the presets have none"""
     import dataclasses
+
     from dclab_hyperlut.solver.square.mesh import PRESETS_3D, RIM_BAND
     for preset in PRESETS_3D:
         assert MeshSpec3D.from_preset(10.0, 7.82, preset).h_rim is None

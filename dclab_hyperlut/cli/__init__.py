@@ -28,6 +28,8 @@ TASKS = {
                  "simulate the runs of a table (solver extra)"),
     "build-table": ("task_build_table",
                     "build a look-up table from a run store"),
+    "table": ("task_table",
+              "a look-up table for your own scene (solver extra)"),
 }
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import argparse
 
 
-def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
-                        ) -> None:
+def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True,
+                        medium: bool = False) -> None:
     """Add the options of a :class:`dclab_hyperlut.solver.Scene`
 
     Parameters
@@ -14,6 +14,9 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
         The command's parser
     cell
         Also ``--radius`` and ``--emodulus`` (one cell)
+    medium
+        Also ``--medium`` and ``--temperature`` (an MC-PBS medium's power
+        law at a temperature)
     """
     from ..solver.core.scene import Fluid, Scene
     from ..solver.core.solid_law import SOLID_LAWS
@@ -42,6 +45,14 @@ def add_scene_arguments(ap: argparse.ArgumentParser, cell: bool = True
                        default=(Fluid().m, Fluid().n),
                        help="power-law fluid, M [Pa s^n] and N (default "
                             f"{Fluid().m} {Fluid().n}, 0.6 %% MC-PBS)")
+    if medium:
+        fluid.add_argument("--medium", metavar="NAME",
+                           help="an MC-PBS medium, e.g. '0.49%% MC-PBS': "
+                                "its power law at --temperature "
+                                "(Buyukurganci 2022)")
+        ap.add_argument("--temperature", type=float, metavar="DEGC",
+                        help="the medium's temperature [degC] (needed "
+                             "with --medium)")
     ap.add_argument("--material", choices=list(SOLID_LAWS),
                     default=default.material,
                     help="the cell's elastic law (default %(default)s; "
@@ -64,9 +75,16 @@ def scene_from_args(args: argparse.Namespace):
     Raises ValueError for an invalid scene.
     """
     from ..solver.core.scene import Fluid, Scene
-    fluid = (Fluid("newtonian", viscosity=args.viscosity)
-             if args.viscosity is not None else
-             Fluid("power-law", m=args.power_law[0], n=args.power_law[1]))
+    if getattr(args, "medium", None) is not None:
+        from ..viscosity import PowerLaw
+        if args.temperature is None:
+            raise ValueError("--medium needs --temperature [degC]")
+        law = PowerLaw.from_medium(args.medium, args.temperature)
+        fluid = Fluid("power-law", m=law.m, n=law.n)
+    elif args.viscosity is not None:
+        fluid = Fluid("newtonian", viscosity=args.viscosity)
+    else:
+        fluid = Fluid("power-law", m=args.power_law[0], n=args.power_law[1])
     cell = {key: getattr(args, key) for key in ("radius", "emodulus")
             if hasattr(args, key)}
     return Scene(geometry=args.geometry, channel_width=args.channel_width,
@@ -93,6 +111,44 @@ def bending_from_args(args: argparse.Namespace):
     from ..solver.core.surface_bending import SurfaceBending
     values = getattr(args, "bending", None)
     return SurfaceBending(*values) if values else None
+
+
+def add_sampling_arguments(ap: argparse.ArgumentParser) -> None:
+    """The radii and moduli of a campaign (``--radii``, ``--emoduli``,
+    ``--r-min``, ``--r-max``, ``--e-min``, ``--e-max``)"""
+    from ..solver.campaign import sampling
+    for flag, default, metavar, what in (
+            ("--radii", sampling.NUM_RADII, "N", "number of radii"),
+            ("--emoduli", sampling.NUM_EMODULI, "N",
+             "number of Young's moduli"),
+            ("--r-min", sampling.R_MIN, "UM", "smallest radius [um]"),
+            ("--r-max", sampling.R_MAX, "UM", "largest radius [um]"),
+            ("--e-min", sampling.E_MIN, "KPA", "softest modulus [kPa]"),
+            ("--e-max", sampling.E_MAX, "KPA", "stiffest modulus [kPa]")):
+        ap.add_argument(flag, type=type(default), default=default,
+                        metavar=metavar,
+                        help=f"{what} (default {default:.4g})")
+
+
+def sampling_from_args(args: argparse.Namespace):
+    """(radii [um], moduli [kPa]) of :func:`add_sampling_arguments`"""
+    from ..solver.campaign import sampling
+    return (sampling.sample_radii(args.radii, args.r_min, args.r_max),
+            sampling.sample_emoduli(args.emoduli, args.e_min, args.e_max))
+
+
+def add_runner_arguments(ap: argparse.ArgumentParser) -> None:
+    """Where and how a campaign runs: ``-j``, ``--scheduler``,
+    ``--min-step``, ``--chord-contraction``"""
+    ap.add_argument("-j", "--jobs", type=int, metavar="N",
+                    help="local processes (default: number of cores)")
+    ap.add_argument("--scheduler", metavar="ADDRESS",
+                    help="Dask scheduler address, e.g. tcp://host:8786 "
+                         "(instead of local processes; extra distributed)")
+    ap.add_argument("--min-step", type=float, metavar="X",
+                    help="smallest continuation step, relative change of "
+                         "E (default 0.002)")
+    add_chord_argument(ap)
 
 
 def add_chord_argument(ap: argparse.ArgumentParser) -> None:

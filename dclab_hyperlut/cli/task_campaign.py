@@ -4,7 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .scene_options import (add_chord_argument, add_scene_arguments,
+from .scene_options import (add_runner_arguments, add_sampling_arguments,
+                            add_scene_arguments, sampling_from_args,
                             scene_from_args)
 
 EPILOG = """\
@@ -30,7 +31,6 @@ resume it) or a bad scene, 2 bad command line.
 
 
 def add_parser(subparsers) -> None:
-    from ..solver.campaign import sampling
     ap = subparsers.add_parser(
         "campaign", help="simulate the runs of a table (solver extra)",
         description="Simulate a cell at every radius and Young's modulus "
@@ -38,31 +38,13 @@ def add_parser(subparsers) -> None:
                     "radius, and store every run as it finishes.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("store", metavar="STORE", help="run store (HDF5)")
-    for flag, default, metavar, what in (
-            ("--radii", sampling.NUM_RADII, "N", "number of radii"),
-            ("--emoduli", sampling.NUM_EMODULI, "N",
-             "number of Young's moduli"),
-            ("--r-min", sampling.R_MIN, "UM", "smallest radius [um]"),
-            ("--r-max", sampling.R_MAX, "UM", "largest radius [um]"),
-            ("--e-min", sampling.E_MIN, "KPA", "softest modulus [kPa]"),
-            ("--e-max", sampling.E_MAX, "KPA", "stiffest modulus [kPa]")):
-        ap.add_argument(flag, type=type(default), default=default,
-                        metavar=metavar,
-                        help=f"{what} (default {default:.4g})")
+    add_sampling_arguments(ap)
     add_scene_arguments(ap, cell=False)
-    ap.add_argument("-j", "--jobs", type=int, metavar="N",
-                    help="local processes (default: number of cores)")
-    ap.add_argument("--scheduler", metavar="ADDRESS",
-                    help="Dask scheduler address, e.g. tcp://host:8786 "
-                         "(instead of local processes; extra distributed)")
+    add_runner_arguments(ap)
     ap.add_argument("--like", metavar="OTHER",
                     help="the radii and moduli of the converged runs of "
                          "the run store OTHER (same scene up to the "
                          "resolution), instead of the sampling")
-    ap.add_argument("--min-step", type=float, metavar="X",
-                    help="smallest continuation step, relative change of "
-                         "E (default 0.002)")
-    add_chord_argument(ap)
     for flag, what in (
             ("--retry-failed", "run not-converged runs again"),
             ("--contour", "store the contours (about 64 kB per run)"),
@@ -72,7 +54,6 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solver.campaign import sampling
     from ..solver.campaign.planning import moduli_reached
     from ..solver.campaign.runner import run_campaign
     try:
@@ -81,10 +62,7 @@ def run(args: argparse.Namespace) -> int:
             emoduli = moduli_reached(args.like, scene)
             radii = list(emoduli)
         else:
-            radii = sampling.sample_radii(args.radii, args.r_min,
-                                          args.r_max)
-            emoduli = sampling.sample_emoduli(args.emoduli, args.e_min,
-                                              args.e_max)
+            radii, emoduli = sampling_from_args(args)
         summary = run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-
 #: Units of the RunResult fields that have one (the scene's own are in
 #: :class:`.scene.Scene`: µm, µL/s, kPa, mPa s)
 RESULT_UNITS = {"seconds": "s", "emodulus_reached": "kPa",
