@@ -78,3 +78,33 @@ def test_reference_runs_from_a_sparse_sampling():
         assert band.sum() > 5000
         p95[factor] = np.percentile(dev[band], 95)
     assert p95[4] < 0.006 and p95[1] > 0.03
+
+
+def test_a_quantity_some_runs_lack_is_interpolated_through_the_others():
+    """A column with NaN at some runs (the square channel's surface
+    stresses after a remeshing): interpolated through its finite runs,
+    exactly for data linear in (log r, log E), NaN where no two runs
+    bracket; the other columns as without the hole"""
+    runs = power_runs([3.0, 5.0, 7.0, 9.0], [0.5, 1.0, 2.0, 4.0, 8.0])
+    runs["stress"] = 100 + 10 * np.log(runs["radius"]) \
+        - 20 * np.log(runs["emodulus"])
+    full = densify(runs, 4)
+    holed = runs.copy()
+    holed.loc[(holed["radius"] == 5.0) & (holed["emodulus"] == 2.0),
+              "stress"] = np.nan
+    holed.loc[(holed["radius"] == 9.0) & (holed["emodulus"] >= 4.0),
+              "stress"] = np.nan
+    dense = densify(holed, 4)
+    np.testing.assert_array_equal(dense["deform"], full["deform"])
+    expect = 100 + 10 * np.log(dense["radius"]) \
+        - 20 * np.log(dense["emodulus"])
+    ok = np.isfinite(dense["stress"])
+    np.testing.assert_allclose(dense["stress"][ok], expect[ok], rtol=1e-10)
+    # r = 5: bracketed by its runs at 1 and 4 kPa, so finite between;
+    # the run that lacks it keeps its NaN (a record is a run's own)
+    between = (dense["radius"] == 5.0) & dense["emodulus"].between(1.1, 3.9)
+    assert ok[between & (dense["emodulus"] != 2.0)].all()
+    assert not ok[(dense["radius"] == 5.0) & (dense["emodulus"] == 2.0)].any()
+    # r = 9 lacks it above 2 kPa: nothing there is made up
+    top = (dense["radius"] == 9.0) & (dense["emodulus"] > 2.0)
+    assert top.any() and not ok[top].any()

@@ -197,7 +197,8 @@ def _at_deform(records: pd.DataFrame, deform: float) -> pd.DataFrame:
             row["deform"] = deform
             row["radius"] = a["radius"]
             rows.append(row)
-    return pd.DataFrame(rows, columns=records.columns)
+    # float columns also without a crossing (an empty frame is object)
+    return pd.DataFrame(rows, columns=records.columns, dtype=float)
 
 
 def build_table(store_path: str | os.PathLike,

@@ -54,6 +54,25 @@ def _pchip(x: np.ndarray, y: np.ndarray):
     return PchipInterpolator(x, y, axis=0, extrapolate=False)
 
 
+def _interpolate(x: np.ndarray, y: np.ndarray, xx: np.ndarray
+                 ) -> np.ndarray:
+    """:func:`_pchip` of every column of `y` at `xx`; a column with NaN
+    (a quantity some runs lack) through its finite points alone, NaN
+    outside their range and where fewer than two are finite"""
+    out = np.full((len(xx), y.shape[1]), np.nan)
+    whole = np.isfinite(y).all(axis=0)
+    if whole.any():
+        out[:, whole] = _pchip(x, y[:, whole])(xx)
+    for k in np.flatnonzero(~whole):
+        ok = np.isfinite(y[:, k])
+        if ok.sum() < 2:
+            continue
+        xs = x[ok]
+        inside = (xx >= xs[0]) & (xx <= xs[-1])
+        out[inside, k] = _pchip(xs, y[ok, k][:, None])(xx[inside])[:, 0]
+    return out
+
+
 def _segments(mask: np.ndarray) -> list[np.ndarray]:
     """Index arrays of the contiguous True stretches of `mask`"""
     idx = np.flatnonzero(mask)
@@ -70,9 +89,12 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
     ----------
     records
         One row per run: ``radius`` [µm], ``emodulus`` [kPa] and the
-        values to interpolate (``area_um`` [µm²], ``deform`` and any
-        other numeric column); every value positive where it is
-        interpolated in its logarithm (`LOG_COLUMNS`)
+        values to interpolate (``area_um`` [µm²] first, ``deform`` and
+        any other numeric column); every value positive where it is
+        interpolated in its logarithm (`LOG_COLUMNS`); a column other
+        than the area may be NaN for some runs (a quantity they lack):
+        it is interpolated through the others (the run itself keeps
+        its NaN)
     factor
         Dense steps per sampling step (1 returns the runs)
 
@@ -127,7 +149,7 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
             along[i, s_dense == s[on[0]]] = data[on[0]]
             continue
         inside = (s_dense >= s[on[0]]) & (s_dense <= s[on[-1]])
-        along[i, inside] = _pchip(s[on], data[on])(s_dense[inside])
+        along[i, inside] = _interpolate(s[on], data[on], s_dense[inside])
 
     # across radii, per dense modulus, in contiguous stretches
     rows = []
@@ -138,7 +160,7 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
             if len(seg) == 1:
                 vals = along[seg, j]
             else:
-                vals = _pchip(radii[seg], along[seg, j])(here)
+                vals = _interpolate(radii[seg], along[seg, j], here)
             for rr, v in zip(here, vals):
                 rows.append((np.exp(rr), np.exp(sj), *v))
     dense = pd.DataFrame(rows, columns=["radius", "emodulus", *values])
