@@ -22,6 +22,10 @@ FEATURES = {
     "lut_inert_ratio": ("inert_ratio", "Inertia ratio from the LUT"),
     "lut_cell_speed": ("cell_speed", "Cell speed from the LUT [m/s]"),
     "lut_radius": ("radius", "Stress-free radius from the LUT [µm]"),
+    "lut_volume_rotational": ("volume_rotational",
+                              "Rotational volume from the LUT [µm³]"),
+    "lut_strain_along": ("strain_along", "Strain along the flow (LUT)"),
+    "lut_strain_across": ("strain_across", "Strain across the flow (LUT)"),
 }
 
 #: The recipe file for DCscope's "Plugin features" preferences

@@ -64,6 +64,21 @@ QUANTITIES = {q.name: q for q in (
     Quantity("cell_speed", "m/s", "speed",
              "the cell's steady speed along the channel"),
     Quantity("radius", "um", "length", "radius of the stress-free sphere"),
+    Quantity("volume_rotational", "um^3", "volume",
+             "volume of revolution of the projected contour about the "
+             "flow axis, as RT-DC (dclab's volume feature) computes it"),
+    Quantity("strain_along", "", "invariant",
+             "the cell's length along the flow over its stress-free "
+             "diameter, minus 1"),
+    Quantity("strain_across", "", "invariant",
+             "the projected contour's half-width across the flow over "
+             "the stress-free radius, minus 1"),
+    Quantity("peak_pressure", "Pa", "stress",
+             "the fluid's largest pressure on the cell's surface minus "
+             "its surface mean"),
+    Quantity("peak_shear", "Pa", "stress",
+             "the largest magnitude of the fluid's shear stress on the "
+             "cell's surface"),
 )}
 
 #: Units of the record columns

@@ -29,6 +29,10 @@ def add_parser(subparsers) -> None:
                     help="interpolated records on a grid N times finer "
                          "than the sampling in log r and log E (PCHIP "
                          "between the runs; default 4, 1: the runs alone)")
+    ap.add_argument("--stored-before", metavar="UTC",
+                    help="only the runs stored before this UTC time, e.g. "
+                         "'2026-12-18 20:27' (the table again from the "
+                         "runs it was built from)")
     ap.set_defaults(run=run)
 
 
@@ -41,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
         options["min_runs"] = args.min_runs
     if args.densify is not None:
         options["densify"] = args.densify
+    if args.stored_before is not None:
+        options["stored_before"] = args.stored_before
     try:
         built = build_table(args.store, **options)
     except (ValueError, OSError) as exc:

@@ -5,8 +5,9 @@ feature") or with ``dclab.load_plugin_feature(path)``; its path is
 ``dclab_hyperlut.dclab_features.RECIPE``. Importing it imports
 dclab_hyperlut, which registers its lookup tables with dclab, so that
 they can be chosen as ``[calculation] emodulus lut``; the features
-(``lut_volume``, ``lut_inert_ratio``, ``lut_cell_speed``,
-``lut_radius``) exist for datasets whose table carries them.
+(``dclab_hyperlut.dclab_features.FEATURES``: ``lut_volume``,
+``lut_inert_ratio``, ``lut_strain_along``, ...) exist for datasets whose
+table carries them.
 """
 from dclab_hyperlut import dclab_features
 

@@ -5,8 +5,10 @@ scene apart from radius and modulus), cleans them (:mod:`.cleaning`),
 adds records between them (:mod:`.densify`) and on the convex hull
 beyond the smallest and largest radius (:mod:`.hull_complement`), and
 writes a :class:`dclab_hyperlut.table.LookupTable` with the records
-``area_um``, ``deform``, ``emodulus``, ``volume``, ``inert_ratio``,
-``cell_speed`` and ``radius`` to ``lut_data/<identifier>.h5``.
+:data:`RECORD_COLUMNS` (those of :data:`dclab_hyperlut.quantities.
+QUANTITIES`; a quantity no run carries is left out, one some runs lack
+is NaN where no two runs bracket a record) to
+``lut_data/<identifier>.h5``.
 
 Identifiers follow dclab's pattern material-dimension-method-year
 (``HE-2D-FEM-22``) with the method "NGS" (NGSolve), so that they clash
@@ -47,9 +49,15 @@ from .densify import FACTOR as DENSIFY_FACTOR
 from .densify import densify as densify_records
 from .hull_complement import complement_edges
 
-#: Columns of the table's records
+#: Columns of the table's records (:data:`dclab_hyperlut.quantities.
+#: QUANTITIES`)
 RECORD_COLUMNS = ("area_um", "deform", "emodulus", "volume", "inert_ratio",
-                  "cell_speed", "radius")
+                  "cell_speed", "radius", "volume_rotational", "strain_along",
+                  "strain_across", "peak_pressure", "peak_shear")
+
+#: The records' columns named otherwise in the run store
+STORE_NAMES = {"peak_pressure": "peak_surface_pressure",
+               "peak_shear": "peak_surface_shear"}
 
 #: Fewest valid (converged, cleaned) runs a table is built from
 MIN_VALID_RUNS = 20
@@ -170,8 +178,13 @@ def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
     support = converged.loc[small]
     support = support[np.isfinite(support["deform"])
                       & (support["deform"] > 0)]
-    runs = pd.concat([cleaned, support]).loc[:, list(RECORD_COLUMNS)]
-    records = densify_records(runs.astype(float), factor)
+    runs = pd.concat([cleaned, support]).rename(
+        columns={v: k for k, v in STORE_NAMES.items()})
+    for col in RECORD_COLUMNS:
+        if col not in runs:  # a store older than the quantity
+            runs[col] = np.nan
+    runs = runs.loc[:, list(RECORD_COLUMNS)].astype(float)
+    records = densify_records(runs.dropna(axis=1, how="all"), factor)
     limit = report.settings["deform_min"]
     edge = _at_deform(records, limit) if factor > 1 else records[:0]
     records = pd.concat([records[records["deform"] > limit], edge])
@@ -207,6 +220,7 @@ def build_table(store_path: str | os.PathLike,
                 scene: Scene | None = None,
                 min_runs: int = MIN_VALID_RUNS,
                 densify: int = DENSIFY_FACTOR,
+                stored_before: str | None = None,
                 **cleaning) -> BuiltTable:
     """Build a look-up table from the converged runs of a store
 
@@ -228,6 +242,10 @@ def build_table(store_path: str | os.PathLike,
         Records on a grid this many times finer than the sampling, in
         log r and log E, between the valid runs (:mod:`.densify`); 1
         writes the runs alone
+    stored_before
+        Only the runs stored before this UTC time ("2026-12-18 20:27"):
+        a table again from the runs it was built from, while the
+        store has grown
     **cleaning
         Passed to :func:`.cleaning.clean_runs` (model, degree,
         threshold, atol, deform_min, seed)
@@ -244,6 +262,9 @@ def build_table(store_path: str | os.PathLike,
         without `scene`, or a bad identifier
     """
     runs = _campaign_runs(read_runs(store_path), scene)
+    if stored_before is not None:
+        limit = pd.Timestamp(stored_before, tz="UTC").timestamp()
+        runs = runs[runs["stored"].astype(float) < limit]
     if not len(runs):
         raise ValueError(f"The store '{store_path}' holds no runs"
                          + (" of this scene" if scene is not None else "")
@@ -294,7 +315,8 @@ def build_table(store_path: str | os.PathLike,
                             "beyond the smallest and largest radius "
                             "(dclab_hyperlut.solver.tables.hull_complement)"),
         "scene": base,
-        "solver_options": sorted({str(o) for o in cleaned["solver_options"]}),
+        "solver_options": sorted({str(o) for o in
+                                  cleaned.get("solver_options", [])}),
         "date": datetime.datetime.now(datetime.timezone.utc)
                 .strftime("%Y-%m-%d %H:%M:%S UTC"),
     }
