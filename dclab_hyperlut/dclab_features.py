@@ -4,9 +4,11 @@
 imported (with the tables, :mod:`._dclab_hook`). Like dclab's
 ``emodulus`` they are computed from the dataset's ``[calculation]
 emodulus lut``, ``[setup]`` channel width and flow rate and
-``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`;
-they exist for a dataset whose table carries them (this package's
-tables, not dclab's).
+``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`.
+The table is the dataset's ``emodulus lut`` where that is one of this
+package's tables, else :data:`FALLBACK_TABLE` (dclab's tables carry the
+modulus alone, and DCscope offers only dclab's built-in tables as
+``emodulus lut``).
 
 DCscope loads plugin features from a recipe file
 (:data:`RECIPE`, ``dclab_hyperlut/recipes/dclab_hyperlut_features.py``),
@@ -32,22 +34,31 @@ FEATURES = {
 RECIPE = pathlib.Path(__file__).parent / "recipes" \
     / "dclab_hyperlut_features.py"
 
-_CONFIG = [["calculation", ["emodulus lut"]],
-           ["setup", ["channel width", "flow rate"]],
+#: The table of a dataset whose ``emodulus lut`` is none of ours: the
+#: square channel's (RT-DC's channels are square)
+FALLBACK_TABLE = "HE-3D-NGS-26"
+
+_CONFIG = [["setup", ["channel width", "flow rate"]],
            ["imaging", ["pixel size"]]]
 
 
 def _table_of(ds):
     """The dataset's ``[calculation] emodulus lut`` if it carries every
-    feature's quantity, else None"""
+    feature's quantity, else :data:`FALLBACK_TABLE`; None for a
+    reservoir measurement"""
     from .catalog import load_table
     from .errors import LUTError
-    try:
-        table = load_table(ds.config["calculation"]["emodulus lut"])
-    except (KeyError, LUTError):
+    if str(ds.config["setup"].get("chip region", "channel")).lower() \
+            == "reservoir":
         return None
     needed = {q for q, _ in FEATURES.values()}
-    return table if needed <= set(table.quantities()) else None
+    try:
+        table = load_table(ds.config["calculation"]["emodulus lut"])
+        if needed <= set(table.quantities()):
+            return table
+    except (KeyError, LUTError):
+        pass
+    return load_table(FALLBACK_TABLE)
 
 
 def available(ds):
@@ -57,26 +68,37 @@ def available(ds):
     return False if table is None else table.identifier
 
 
-def compute(ds) -> dict:
-    """Every feature of :data:`FEATURES` for every event of `ds`"""
+def compute(ds, names: list[str] | None = None) -> dict:
+    """The features `names` (default: all of :data:`FEATURES`) for every
+    event of `ds`"""
     from .dataset import event_quantities
-    frame = event_quantities(ds, names=[q for q, _ in FEATURES.values()],
+    names = list(FEATURES) if names is None else names
+    frame = event_quantities(ds, names=[FEATURES[n][0] for n in names],
                              lut_data=_table_of(ds))
-    return {name: frame[q].to_numpy() for name, (q, _) in FEATURES.items()}
+    return {n: frame[FEATURES[n][0]].to_numpy() for n in names}
 
 
-def recipe_info() -> dict:
-    """dclab's plugin ``info`` dictionary for :data:`FEATURES`"""
+def _method(names: list[str]):
+    """:func:`compute` of `names`, as the plain function dclab expects
+    (it hashes the method's code)"""
+    def method(ds):
+        return compute(ds, names)
+    return method
+
+
+def recipe_info(names: list[str] | None = None) -> dict:
+    """dclab's plugin ``info`` dictionary for the features `names`
+    (default: all of :data:`FEATURES`), whose method computes them all"""
     from ._version import __version__
     from .quantities import QUANTITIES
-    names = list(FEATURES)
+    names = list(FEATURES) if names is None else list(names)
     return {
-        "method": compute,
+        "method": _method(names),
         "description": "Quantities of the cell's steady state from a "
                        "dclab-hyperlut lookup table",
         "long description": "\n".join(
-            f"{name}: {QUANTITIES[q].description}"
-            for name, (q, _) in FEATURES.items()),
+            f"{n}: {QUANTITIES[FEATURES[n][0]].description}"
+            for n in names),
         "feature names": names,
         "feature labels": [FEATURES[n][1] for n in names],
         "features required": ["area_um", "deform"],
@@ -100,8 +122,9 @@ def register() -> list:
             if isinstance(f, PlugInFeature) and f.feature_name in FEATURES]
     if mine:
         return mine
-    info = recipe_info()
-    return [PlugInFeature(name, info) for name in info["feature names"]]
+    # one recipe each: a feature asked for computes only its own
+    # quantity (one grid), not all of them
+    return [PlugInFeature(name, recipe_info([name])) for name in FEATURES]
 
 
 def unregister() -> None:

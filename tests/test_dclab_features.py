@@ -70,14 +70,25 @@ def test_plugin_features_in_dclab(blood):
         np.testing.assert_allclose(got[inside], ref[inside], rtol=4e-4)
 
 
-def test_not_there_for_dclab_tables(shared_rtdc):
-    """dclab's tables carry the modulus alone: no plugin feature"""
+def test_dclab_tables_fall_back_to_ours(shared_rtdc):
+    """dclab's tables carry the modulus alone (and are all DCscope
+    offers): the features come from HE-3D-NGS-26 then, as
+    get_quantity gives them"""
     import dclab
     with dclab.new_dataset(shared_rtdc(BLOOD)) as ds:
         ds.config["calculation"]["emodulus lut"] = "HE-3D-FEM-22"
-        assert "lut_volume" not in ds
-        with pytest.raises(KeyError):
-            ds["lut_volume"]
+        assert "lut_inert_ratio" in ds
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", errors.LookupTableExceededWarning)
+            got = ds["lut_inert_ratio"]
+            ref = hl.get_quantity(
+                "inert_ratio", ds["deform"], ds["area_um"],
+                channel_width=ds.config["setup"]["channel width"],
+                flow_rate=ds.config["setup"]["flow rate"],
+                px_um=ds.config["imaging"]["pixel size"],
+                lut_data=dclab_features.FALLBACK_TABLE)
+        np.testing.assert_array_equal(got, ref)
+        assert np.isfinite(got).sum() >= 5
 
 
 def test_event_quantities_frame(blood, table_file):
