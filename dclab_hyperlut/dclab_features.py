@@ -123,8 +123,10 @@ def register() -> list:
     if mine:
         return mine
     # one recipe each: a feature asked for computes only its own
-    # quantity (one grid), not all of them
-    return [PlugInFeature(name, recipe_info([name])) for name in FEATURES]
+    # quantity (one grid), not all of them; the recipe's path, as for a
+    # recipe file (DCscope compares every plugin feature's path)
+    return [PlugInFeature(name, recipe_info([name]), plugin_path=RECIPE)
+            for name in FEATURES]
 
 
 def unregister() -> None:
