@@ -215,8 +215,8 @@ def get_emodulus(deform: float | npt.ArrayLike,
     if extrapolate:
         _extrapolate(table, look.abscissa, look.x, look.y, emod,
                      look.x_factor, look.y_delta, look.factor)
-    _warn_outside(emod, look.factor, table, errors.
-                  YoungsModulusLookupTableExceededWarning,
+    _warn_outside(emod, look.factor, table,
+                  "YoungsModulusLookupTableExceededWarning",
                   "The Young's modulus")
     return emod.reshape(look.shape)
 
@@ -287,7 +287,7 @@ def get_quantity(quantity: str, deform: float | npt.ArrayLike,
                    channel_width, flow_rate, px_um, temperature, visc_model,
                    method, law=info.law)
     _warn_outside(look.values, look.factor, table,
-                  errors.LookupTableExceededWarning, f"'{quantity}'")
+                  "LookupTableExceededWarning", f"'{quantity}'")
     return look.values.reshape(look.shape)
 
 
@@ -359,11 +359,13 @@ def _lookup(table: LookupTable, quantity: str, deform, area_um, volume,
     return _Lookup(values, shape, abscissa, x, y, x_factor, y_delta, factor)
 
 
-def _warn_outside(values, factor, table: LookupTable, category,
+def _warn_outside(values, factor, table: LookupTable, category: str,
                   what: str) -> None:
-    """`category` if more than :data:`NAN_WARNING_FRACTION` of the
-    events are NaN for a reason other than an undefined viscosity (an
-    invalid temperature, reported by its own warning)"""
+    """The warning `category` (a name in :mod:`.errors`, whose classes
+    import dclab: only when it is issued) if more than
+    :data:`NAN_WARNING_FRACTION` of the events are NaN for a reason
+    other than an undefined viscosity (an invalid temperature, reported
+    by its own warning)"""
     no_visco = ~np.isfinite(factor)
     if np.ndim(no_visco):
         nans = np.count_nonzero(np.isnan(values) & ~no_visco)
@@ -374,7 +376,8 @@ def _warn_outside(values, factor, table: LookupTable, category,
             f"{what} could not be computed for "
             f"{nans / values.size * 100:.0f}% of the data. This is because "
             f"they are not covered by the look-up table "
-            f"'{table.identifier}'.", category, stacklevel=3)
+            f"'{table.identifier}'.", getattr(errors, category),
+            stacklevel=3)
 
 
 def _extrapolate(table: LookupTable, abscissa: str, x, y, emod, x_factor,
