@@ -37,11 +37,14 @@ def test_build_table_round_trip(tmp_path):
     valid = valid[~(np.isclose(valid["radius"], outlier[0])
                     & np.isclose(valid["emodulus"], outlier[1]))]
     assert len(table.records) == len(valid) == built.counts["valid"]
-    # the fake runs carry no rotational volume and no stresses: those
-    # columns are left out
+    # the fake runs carry no stresses: those columns are left out; the
+    # cylinder's rotational volume is its volume
     assert set(table.records.columns) == {
         "area_um", "deform", "emodulus", "volume", "inert_ratio",
-        "cell_speed", "radius", "strain_along", "strain_across"}
+        "cell_speed", "radius", "strain_along", "strain_across",
+        "volume_rotational"}
+    np.testing.assert_array_equal(table.records["volume_rotational"],
+                                  table.records["volume"])
     expect = valid.sort_values(["emodulus", "radius"])
     for col in table.records.columns:
         np.testing.assert_array_equal(table.records[col].to_numpy(),

@@ -80,11 +80,12 @@ def test_reference_runs_from_a_sparse_sampling():
     assert p95[4] < 0.006 and p95[1] > 0.03
 
 
-def test_a_quantity_some_runs_lack_is_interpolated_through_the_others():
+def test_a_quantity_some_runs_lack_is_not_bridged():
     """A column with NaN at some runs (the square channel's surface
-    stresses after a remeshing): interpolated through its finite runs,
-    exactly for data linear in (log r, log E), NaN where no two runs
-    bracket; the other columns as without the hole"""
+    stresses after a remeshing): interpolated between neighbouring runs
+    that have it, exactly for data linear in (log r, log E); NaN next
+    to a run that lacks it (no interpolation across it, along E or
+    across radii); the other columns as without the hole"""
     runs = power_runs([3.0, 5.0, 7.0, 9.0], [0.5, 1.0, 2.0, 4.0, 8.0])
     runs["stress"] = 100 + 10 * np.log(runs["radius"]) \
         - 20 * np.log(runs["emodulus"])
@@ -92,19 +93,17 @@ def test_a_quantity_some_runs_lack_is_interpolated_through_the_others():
     holed = runs.copy()
     holed.loc[(holed["radius"] == 5.0) & (holed["emodulus"] == 2.0),
               "stress"] = np.nan
-    holed.loc[(holed["radius"] == 9.0) & (holed["emodulus"] >= 4.0),
-              "stress"] = np.nan
     dense = densify(holed, 4)
     np.testing.assert_array_equal(dense["deform"], full["deform"])
     expect = 100 + 10 * np.log(dense["radius"]) \
         - 20 * np.log(dense["emodulus"])
     ok = np.isfinite(dense["stress"])
     np.testing.assert_allclose(dense["stress"][ok], expect[ok], rtol=1e-10)
-    # r = 5: bracketed by its runs at 1 and 4 kPa, so finite between;
-    # the run that lacks it keeps its NaN (a record is a run's own)
-    between = (dense["radius"] == 5.0) & dense["emodulus"].between(1.1, 3.9)
-    assert ok[between & (dense["emodulus"] != 2.0)].all()
-    assert not ok[(dense["radius"] == 5.0) & (dense["emodulus"] == 2.0)].any()
-    # r = 9 lacks it above 2 kPa: nothing there is made up
-    top = (dense["radius"] == 9.0) & (dense["emodulus"] > 2.0)
-    assert top.any() and not ok[top].any()
+    r, e = dense["radius"], dense["emodulus"]
+    # around the hole: NaN between the neighbouring runs
+    near = r.between(3.01, 6.99) & e.between(1.01, 3.99)
+    assert near.any() and not ok[near].any()
+    # away from it: as without the hole
+    far = (e <= 1.0) | (e >= 4.0) | (r >= 7.0) | (r <= 3.0)
+    np.testing.assert_allclose(dense["stress"][far], full["stress"][far],
+                               rtol=1e-12)

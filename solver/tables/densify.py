@@ -57,19 +57,21 @@ def _pchip(x: np.ndarray, y: np.ndarray):
 def _interpolate(x: np.ndarray, y: np.ndarray, xx: np.ndarray
                  ) -> np.ndarray:
     """:func:`_pchip` of every column of `y` at `xx`; a column with NaN
-    (a quantity some runs lack) through its finite points alone, NaN
-    outside their range and where fewer than two are finite"""
+    (a quantity some runs lack) in each contiguous stretch of its
+    finite points (no run that lacks it is bridged), NaN elsewhere"""
     out = np.full((len(xx), y.shape[1]), np.nan)
     whole = np.isfinite(y).all(axis=0)
     if whole.any():
         out[:, whole] = _pchip(x, y[:, whole])(xx)
     for k in np.flatnonzero(~whole):
-        ok = np.isfinite(y[:, k])
-        if ok.sum() < 2:
-            continue
-        xs = x[ok]
-        inside = (xx >= xs[0]) & (xx <= xs[-1])
-        out[inside, k] = _pchip(xs, y[ok, k][:, None])(xx[inside])[:, 0]
+        for seg in _segments(np.isfinite(y[:, k])):
+            xs = x[seg]
+            inside = (xx >= xs[0]) & (xx <= xs[-1])
+            if len(seg) == 1:  # the run's own value at its node
+                out[inside, k] = y[seg[0], k]
+                continue
+            out[inside, k] = _pchip(xs, y[seg, k][:, None])(
+                xx[inside])[:, 0]
     return out
 
 
@@ -93,8 +95,8 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
         any other numeric column); every value positive where it is
         interpolated in its logarithm (`LOG_COLUMNS`); a column other
         than the area may be NaN for some runs (a quantity they lack):
-        it is interpolated through the others (the run itself keeps
-        its NaN)
+        it is interpolated between neighbouring runs that have it, and
+        NaN next to a run that lacks it
     factor
         Dense steps per sampling step (1 returns the runs)
 
