@@ -43,10 +43,11 @@ def test_build_table_round_trip(tmp_path):
         "area_um", "deform", "emodulus", "volume", "inert_ratio",
         "cell_speed", "radius", "strain_along", "strain_across",
         "volume_rotational"}
-    np.testing.assert_array_equal(table.records["volume_rotational"],
-                                  table.records["volume"])
+    np.testing.assert_allclose(table.records["volume_rotational"],
+                               4 / 3 * np.pi * table.records["radius"]**3,
+                               rtol=1e-12)
     expect = valid.sort_values(["emodulus", "radius"])
-    for col in table.records.columns:
+    for col in table.records.columns.drop("volume_rotational"):
         np.testing.assert_array_equal(table.records[col].to_numpy(),
                                       expect[col].to_numpy())
     # not-converged runs are stored, never table points
