@@ -47,6 +47,18 @@ def _name(ds) -> str:
     return getattr(ds, "path", None) or getattr(ds, "identifier", "dataset")
 
 
+def _calculation(ds) -> Any:
+    """The dataset's ``[calculation]`` section (empty without one)"""
+    return ds.config["calculation"] if "calculation" in ds.config else {}
+
+
+def is_reservoir(ds) -> bool:
+    """Whether `ds` was measured in the reservoir (``[setup] chip
+    region``), where no table applies"""
+    region = _config(ds, "setup", "chip region")
+    return region is not None and str(region).lower() == "reservoir"
+
+
 def resolve_scene(ds, lut_data=None, channel_width=None, flow_rate=None,
                   px_um=None, default_table=None) -> dict[str, Any]:
     """The table, channel width, flow rate and pixel size of a dataset
@@ -63,14 +75,12 @@ def resolve_scene(ds, lut_data=None, channel_width=None, flow_rate=None,
         both the arguments and the dataset
     """
     name = _name(ds)
-    region = _config(ds, "setup", "chip region")
-    if region is not None and str(region).lower() == "reservoir":
+    if is_reservoir(ds):
         raise DatasetError(
             f"{name}: reservoir measurement: the Young's modulus is only "
             "defined for channel measurements (as in dclab)!")
-    calc = ds.config["calculation"] if "calculation" in ds.config else {}
-    lut_data = (lut_data or calc.get("emodulus lut") or default_table
-                or default_lut())
+    lut_data = (lut_data or _calculation(ds).get("emodulus lut")
+                or default_table or default_lut())
     out = {"lut_data": lut_data}
     for key, value, section, meta_key, unit in (
             ("channel_width", channel_width, "setup", "channel width", "µm"),
@@ -111,7 +121,7 @@ def resolve_settings(ds, lut_data=None, medium=None, temperature=None,
     out = resolve_scene(ds, lut_data=lut_data, channel_width=channel_width,
                         flow_rate=flow_rate, px_um=px_um,
                         default_table=default_table)
-    calc = ds.config["calculation"] if "calculation" in ds.config else {}
+    calc = _calculation(ds)
     if medium is None:
         if calc.get("emodulus viscosity") is not None and \
                 str(calc.get("emodulus medium", "other")).lower() == "other":
@@ -232,7 +242,14 @@ def emodulus(ds, lut_data: str | pathlib.Path | LookupTable | None = None,
 
 def event_quantities(ds, names: list[str] | None = None,
                      lut_data: str | pathlib.Path | LookupTable | None = None,
-                     **settings) -> "pd.DataFrame":
+                     medium: str | float | PowerLaw | None = None,
+                     temperature: float | npt.ArrayLike | None = None,
+                     visc_model: ViscosityModel | None = None,
+                     channel_width: float | None = None,
+                     flow_rate: float | None = None,
+                     px_um: float | None = None,
+                     method: Literal["bilinear", "exact"] = "bilinear"
+                     ) -> "pd.DataFrame":
     """The record quantities of a table at every event of a dataset
 
     Parameters
@@ -246,10 +263,9 @@ def event_quantities(ds, names: list[str] | None = None,
         Table (default: ``[calculation] emodulus lut``, else
         ``HE-3D-NGS-26``); one of this package's (dclab's carry the
         modulus alone)
-    settings
-        `medium`, `temperature`, `visc_model`, `channel_width`,
-        `flow_rate`, `px_um`, `method`: as in :func:`emodulus` (the
-        medium and the temperature only matter for stresses)
+    medium, temperature, visc_model, channel_width, flow_rate, px_um, method
+        As in :func:`emodulus` (the medium, the temperature and the
+        viscosity model only matter for stresses)
 
     Returns
     -------
@@ -259,20 +275,17 @@ def event_quantities(ds, names: list[str] | None = None,
         unit, ``attrs["lut"]`` names the table
     """
     import pandas as pd
-    method = settings.pop("method", "bilinear")
-    scene = {k: settings.pop(k, None)
-             for k in ("channel_width", "flow_rate", "px_um")}
-    medium = {k: settings.pop(k, None)
-              for k in ("medium", "temperature", "visc_model")}
-    if settings:
-        raise TypeError(f"Unknown settings: {', '.join(settings)}")
+    scene = dict(channel_width=channel_width, flow_rate=flow_rate,
+                 px_um=px_um)
     kw = resolve_scene(ds, lut_data=lut_data, default_table=QUANTITY_TABLE,
                        **scene)
     table = load_table(kw["lut_data"])
     names = list(table.quantities() if names is None else names)
     if any(QUANTITIES.get(n) and QUANTITIES[n].law == "stress"
            for n in names):
-        kw = resolve_settings(ds, lut_data=table, **scene, **medium)
+        kw = resolve_settings(ds, lut_data=table, medium=medium,
+                              temperature=temperature,
+                              visc_model=visc_model, **scene)
         kw.pop("temperature_source")
     kw["lut_data"] = table
     require_features(ds)

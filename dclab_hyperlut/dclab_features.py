@@ -47,9 +47,9 @@ def _table_of(ds):
     feature's quantity, else :data:`FALLBACK_TABLE`; None for a
     reservoir measurement"""
     from .catalog import load_table
+    from .dataset import is_reservoir
     from .errors import LUTError
-    if str(ds.config["setup"].get("chip region", "channel")).lower() \
-            == "reservoir":
+    if is_reservoir(ds):
         return None
     needed = {q for q, _ in FEATURES.values()}
     try:
@@ -118,8 +118,7 @@ def register() -> list:
         The ``PlugInFeature`` instances of this module's features
     """
     from dclab.rtdc_dataset.feat_anc_plugin import PlugInFeature
-    mine = [f for f in PlugInFeature.features
-            if isinstance(f, PlugInFeature) and f.feature_name in FEATURES]
+    mine = _registered()
     if mine:
         return mine
     # one recipe each: a feature asked for computes only its own
@@ -133,8 +132,13 @@ def unregister() -> None:
     """Remove this module's features from dclab (before a recipe file
     registers them again)"""
     from dclab.rtdc_dataset.feat_anc_plugin.plugin_feature import (
-        PlugInFeature, remove_plugin_feature)
-    for feature in list(PlugInFeature.features):
-        if isinstance(feature, PlugInFeature) \
-                and feature.feature_name in FEATURES:
-            remove_plugin_feature(feature)
+        remove_plugin_feature)
+    for feature in _registered():
+        remove_plugin_feature(feature)
+
+
+def _registered() -> list:
+    """This module's features among dclab's plugin features"""
+    from dclab.rtdc_dataset.feat_anc_plugin import PlugInFeature
+    return [f for f in PlugInFeature.features
+            if isinstance(f, PlugInFeature) and f.feature_name in FEATURES]

@@ -245,7 +245,7 @@ class LookupTable:
             raise LUTError(
                 f"Table '{self.identifier}' has no '{abscissa}' axis "
                 f"(it has {', '.join(self.abscissae)})!")
-        if quantity not in self.columns or quantity in (abscissa, "deform"):
+        if quantity not in self.quantities(abscissa):
             raise LUTError(
                 f"Table '{self.identifier}' has no record quantity "
                 f"'{quantity}' (it has "
