@@ -143,10 +143,9 @@ class PowerLaw:
         if problem:
             raise ValueError(f"Temperature {temperature!r}: {problem}")
         check_temperature("buyukurganci-2022", temperature)
-        a, beta = B22_MEDIA[name]
         kelvin = float(temperature) + 273.15
-        return cls(m=float(a * np.exp(B22_LAMBDA / kelvin)),
-                   n=float(B22_ALPHA * kelvin + beta))
+        log_m, n = b22_power_law(name, kelvin)
+        return cls(m=float(np.exp(log_m)), n=float(n))
 
     def apparent_viscosity(self, channel_width: float, flow_rate: float
                            ) -> float:
@@ -347,17 +346,33 @@ def viscosity_buyukurganci_2022(medium: str, channel_width: float,
         Temperature [°C]
     """
     temperature = screen_temperature("buyukurganci-2022", temperature)
-    a, beta = B22_MEDIA[medium]
     kelvin = np.add(temperature, 273.15)
-    n = B22_ALPHA * kelvin + beta
-    # K gamma^(n-1) 1e3 with K = A exp(lambda/T), as one exp: one
-    # transcendental per event instead of a power with a per-event exponent
+    log_m, n = b22_power_law(medium, kelvin)
+    # m gamma^(n-1) 1e3 as one exp: one transcendental per event instead
+    # of a power with a per-event exponent
     log_rate = np.log(0.6671 + 0.2121 / n)
     log_rate += np.log(8 * flow_rate / (channel_width * 1e-3)**3)
-    arg = B22_LAMBDA / kelvin
+    arg = log_m
     arg += (n - 1) * log_rate
-    arg += np.log(a * 1e3)
+    arg += np.log(1e3)
     return np.exp(arg)
+
+
+def b22_power_law(medium: str, kelvin: float | npt.NDArray
+                  ) -> tuple[float | npt.NDArray, float | npt.NDArray]:
+    """The power law of Büyükurgancı 2022 of an MC-PBS medium:
+    ``(log m, n)`` with ``m = A exp(lambda / T)`` [Pa s^n] and
+    ``n = alpha T + beta``
+
+    Parameters
+    ----------
+    medium
+        Canonical medium name (a key of :const:`B22_MEDIA`)
+    kelvin
+        Temperature(s) [K]
+    """
+    a, beta = B22_MEDIA[medium]
+    return np.log(a) + B22_LAMBDA / kelvin, B22_ALPHA * kelvin + beta
 
 def viscosity_herold_2017(medium: str, channel_width: float,
                           flow_rate: float, temperature: float | npt.NDArray
