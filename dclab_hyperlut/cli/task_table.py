@@ -75,8 +75,7 @@ def identifier_from_name(path: pathlib.Path, scene) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..catalog import (dclab_identifiers, lut_data_dir,
-                           register_with_dclab, user_tables_dir)
+    from ..catalog import lut_data_dir, register_with_dclab, user_tables_dir
     from ..solver.campaign.runner import run_campaign
     from ..solver.tables.build import build_table, check_identifier
     output = pathlib.Path(args.output)
@@ -84,9 +83,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         scene = scene_from_args(args)
         identifier = args.identifier or identifier_from_name(output, scene)
-        check_identifier(identifier, scene)
+        check_identifier(identifier, scene)  # dclab's identifiers too
         shipped = {p.stem for p in lut_data_dir().glob("*.h5")}
-        if identifier in shipped or identifier in dclab_identifiers():
+        if identifier in shipped:
             raise ValueError(f"{identifier!r} is a shipped table's "
                              "identifier; choose another (--identifier)")
         radii, emoduli = sampling_from_args(args)

@@ -270,6 +270,10 @@ def build_table(store_path: str | os.PathLike,
                          + (" of this scene" if scene is not None else "")
                          + "!")
     scene = scene_from_dict(runs["scene"].iloc[0])
+    if scene.geometry == "cylinder":
+        # revolving the contour of an axisymmetric cell gives its volume
+        # (runs stored before the rotational volume was recorded lack it)
+        runs = runs.assign(volume_rotational=runs["volume"])
     identifier = identifier or default_identifier(scene)
     check_identifier(identifier, scene)
     converged = runs[runs["converged"].astype(bool)]
@@ -281,11 +285,6 @@ def build_table(store_path: str | os.PathLike,
             f"Only {len(cleaned)} valid runs in '{store_path}' ({len(runs)} "
             f"stored, {len(converged)} converged, {len(report.removed)} "
             f"removed by the cleaning); a table needs at least {min_runs}.")
-    if scene.geometry == "cylinder":
-        # revolving the contour of an axisymmetric cell gives its volume
-        # (runs stored before the rotational volume was recorded lack it)
-        for frame in (cleaned, converged):
-            frame["volume_rotational"] = frame["volume"]
     records = _densified(cleaned, converged, report, densify)
     # the slivers between the edge radii and the hull (.hull_complement)
     hull = (complement_edges(records) if densify > 1 else records.iloc[:0])

@@ -56,22 +56,22 @@ def _pchip(x: np.ndarray, y: np.ndarray):
 
 def _interpolate(x: np.ndarray, y: np.ndarray, xx: np.ndarray
                  ) -> np.ndarray:
-    """:func:`_pchip` of every column of `y` at `xx`; a column with NaN
+    """:func:`_pchip` of every column of `y` at `xx` within the range of
+    `x` (one point: its own value there), NaN outside; a column with NaN
     (a quantity some runs lack) in each contiguous stretch of its
-    finite points (no run that lacks it is bridged), NaN elsewhere"""
+    finite points (no run that lacks it is bridged)"""
     out = np.full((len(xx), y.shape[1]), np.nan)
     whole = np.isfinite(y).all(axis=0)
-    if whole.any():
-        out[:, whole] = _pchip(x, y[:, whole])(xx)
-    for k in np.flatnonzero(~whole):
-        for seg in _segments(np.isfinite(y[:, k])):
-            xs = x[seg]
-            inside = (xx >= xs[0]) & (xx <= xs[-1])
-            if len(seg) == 1:  # the run's own value at its node
-                out[inside, k] = y[seg[0], k]
-                continue
-            out[inside, k] = _pchip(xs, y[seg, k][:, None])(
-                xx[inside])[:, 0]
+    pieces = [(np.arange(len(x)), np.flatnonzero(whole))]
+    pieces += [(seg, [k]) for k in np.flatnonzero(~whole)
+               for seg in _segments(np.isfinite(y[:, k]))]
+    for seg, cols in pieces:
+        if not len(cols):
+            continue
+        xs, ys = x[seg], y[np.ix_(seg, cols)]
+        inside = (xx >= xs[0]) & (xx <= xs[-1])
+        out[np.ix_(inside, cols)] = (ys[0] if len(seg) == 1
+                                     else _pchip(xs, ys)(xx[inside]))
     return out
 
 
@@ -147,9 +147,6 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
     for i, rr in enumerate(radii):
         on = np.flatnonzero(xr == rr)
         on = on[np.argsort(s[on])]
-        if len(on) == 1:
-            along[i, s_dense == s[on[0]]] = data[on[0]]
-            continue
         inside = (s_dense >= s[on[0]]) & (s_dense <= s[on[-1]])
         along[i, inside] = _interpolate(s[on], data[on], s_dense[inside])
 
@@ -159,10 +156,7 @@ def densify(records: pd.DataFrame, factor: int = FACTOR) -> pd.DataFrame:
         for seg in _segments(np.isfinite(along[:, j, 0])):
             lo, hi = radii[seg[0]], radii[seg[-1]]
             here = r_dense[(r_dense >= lo) & (r_dense <= hi)]
-            if len(seg) == 1:
-                vals = along[seg, j]
-            else:
-                vals = _interpolate(radii[seg], along[seg, j], here)
+            vals = _interpolate(radii[seg], along[seg, j], here)
             for rr, v in zip(here, vals):
                 rows.append((np.exp(rr), np.exp(sj), *v))
     dense = pd.DataFrame(rows, columns=["radius", "emodulus", *values])
