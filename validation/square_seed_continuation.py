@@ -49,7 +49,13 @@ def main() -> None:
                          "over its radius (MeshSpec3D.h_rim; default: "
                          "the preset's, none)")
     add_bending_argument(ap)
+    ap.add_argument("--log-solves", action="store_true",
+                    help="log on stderr every Newton step and every "
+                         "linear solve's residual relative to its "
+                         "right-hand side")
     args = ap.parse_args()
+    if args.log_solves:
+        _log_solves()
     fluid_remesh3d.CENTRE_MIDPOINTS = not args.no_centre
     if args.rim is not None:
         from dclab_hyperlut.solver.square.mesh import PRESETS_3D
@@ -76,6 +82,36 @@ def main() -> None:
         print(f"| {e:g} | {row} | {res.remeshings} | "
               f"{time.perf_counter() - t0:.0f} | {res.reason} |",
               flush=True)
+
+
+def _log_solves() -> None:
+    """Newton's steps (DEBUG) and each linear solve's relative residual
+    on stderr"""
+    import logging
+
+    import ngsolve as ng
+
+    from dclab_hyperlut.solver.core import steady_fsi
+    logging.basicConfig(level=logging.INFO,
+                        format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("dclab_hyperlut.solver.core.newton").setLevel(
+        logging.DEBUG)
+    log = logging.getLogger("linear solve")
+    factorised = steady_fsi.SteadyFSI._factorised
+
+    def checked(self, free):
+        solve = factorised(self, free)
+        r = self.gf.vec.CreateVector()
+        proj = ng.Projector(free, True)
+
+        def wrapped(res, du):
+            solve(res, du)
+            r.data = res - self.a.mat * du
+            r.data = proj * r
+            log.info("residual %.1e of the right-hand side",
+                     ng.Norm(r) / max(ng.Norm(res), 1e-300))
+        return wrapped
+    steady_fsi.SteadyFSI._factorised = checked
 
 
 if __name__ == "__main__":
