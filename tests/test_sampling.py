@@ -33,3 +33,26 @@ def test_sampling_equidistant_and_ranges():
         sample_radii(0)
     with pytest.raises(ValueError):
         sample_emoduli(5, 3.0, 1.0)
+
+
+def test_scene_ranges_follow_mietke_scaling():
+    """The default ranges in another scene: radii with W, moduli with
+    dclab's own Mietke scaling between the two scenes' viscosities"""
+    from dclab.features.emodulus.scale_linear import scale_emodulus
+
+    from dclab_hyperlut.solver.campaign.sampling import (E_MAX, E_MIN,
+                                                         scene_ranges)
+    from dclab_hyperlut.solver.core.scene import Fluid, Scene
+    assert scene_ranges(Scene()) == pytest.approx((R_MIN, R_MAX, E_MIN,
+                                                   E_MAX), rel=1e-12)
+    scene = Scene(channel_width=30, flow_rate=0.16,
+                  fluid=Fluid("newtonian", viscosity=5.0))
+    r_min, r_max, e_min, e_max = scene_ranges(scene)
+    assert (r_min, r_max) == pytest.approx((1.5 * R_MIN, 1.5 * R_MAX))
+    # the seed paper's power law at 20 um, 0.04 uL/s: 6.056 mPa s
+    # (HE-2D-FEM-22's and our tables' reference viscosity)
+    expected = scale_emodulus(np.array([E_MIN, E_MAX]), channel_width_in=20,
+                              channel_width_out=30, flow_rate_in=0.04,
+                              flow_rate_out=0.16, viscosity_in=6.05629,
+                              viscosity_out=5.0)
+    assert (e_min, e_max) == pytest.approx(tuple(expected), rel=1e-5)

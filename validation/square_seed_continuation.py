@@ -12,7 +12,7 @@ Usage::
 
     OPENBLAS_NUM_THREADS=1 python validation/square_seed_continuation.py \\
         --resolution medium --emoduli 3 2 1.5 1.2 1.0 [--no-centre] \\
-        [--rim H] [--bending STRENGTH LENGTH]
+        [--rim H] [--bending STRENGTH LENGTH] [--umfpack-below E]
 
 Medium, 1 process: about 25 minutes to 1.2 kPa.
 """
@@ -33,6 +33,7 @@ def main() -> None:
                                                   bending_from_args)
     from dclab_hyperlut.solver.core.continuation import continuation
     from dclab_hyperlut.solver.core.scene import Scene
+    from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.remesh import (
         remesh_fluid as fluid_remesh3d)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -53,6 +54,10 @@ def main() -> None:
                     help="log on stderr every Newton step and every "
                          "linear solve's residual relative to its "
                          "right-hand side")
+    ap.add_argument("--umfpack-below", type=float, metavar="E",
+                    help="factorise with UMFPACK instead of Pardiso once "
+                         "the continuation has passed this modulus [kPa] "
+                         "(the steps to the next target on)")
     args = ap.parse_args()
     if args.log_solves:
         _log_solves()
@@ -82,6 +87,8 @@ def main() -> None:
         print(f"| {e:g} | {row} | {res.remeshings} | "
               f"{time.perf_counter() - t0:.0f} | {res.reason} |",
               flush=True)
+        if args.umfpack_below is not None and e <= args.umfpack_below:
+            SquareFSI.inverses = ("umfpack",)
 
 
 def _log_solves() -> None:

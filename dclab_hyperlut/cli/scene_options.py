@@ -117,24 +117,33 @@ def add_sampling_arguments(ap: argparse.ArgumentParser) -> None:
     """The radii and moduli of a campaign (``--radii``, ``--emoduli``,
     ``--r-min``, ``--r-max``, ``--e-min``, ``--e-max``)"""
     from ..solver.campaign import sampling
+    for flag, default in (("--radii", sampling.NUM_RADII),
+                          ("--emoduli", sampling.NUM_EMODULI)):
+        what = "radii" if flag == "--radii" else "Young's moduli"
+        ap.add_argument(flag, type=int, default=default, metavar="N",
+                        help=f"number of {what} (default {default})")
     for flag, default, metavar, what in (
-            ("--radii", sampling.NUM_RADII, "N", "number of radii"),
-            ("--emoduli", sampling.NUM_EMODULI, "N",
-             "number of Young's moduli"),
             ("--r-min", sampling.R_MIN, "UM", "smallest radius [um]"),
             ("--r-max", sampling.R_MAX, "UM", "largest radius [um]"),
             ("--e-min", sampling.E_MIN, "KPA", "softest modulus [kPa]"),
             ("--e-max", sampling.E_MAX, "KPA", "stiffest modulus [kPa]")):
-        ap.add_argument(flag, type=type(default), default=default,
-                        metavar=metavar,
-                        help=f"{what} (default {default:.4g})")
+        ap.add_argument(flag, type=float, default=None, metavar=metavar,
+                        help=f"{what} (default {default:.4g} in a 20 um "
+                             "channel at 0.04 uL/s of 0.6 %% MC-PBS, "
+                             "scaled to the scene with Mietke's laws)")
 
 
-def sampling_from_args(args: argparse.Namespace):
-    """(radii [um], moduli [kPa]) of :func:`add_sampling_arguments`"""
+def sampling_from_args(args: argparse.Namespace, scene):
+    """(radii [um], moduli [kPa]) of :func:`add_sampling_arguments`, the
+    ranges not given mapped to `scene`
+    (:func:`dclab_hyperlut.solver.campaign.sampling.scene_ranges`)"""
     from ..solver.campaign import sampling
-    return (sampling.sample_radii(args.radii, args.r_min, args.r_max),
-            sampling.sample_emoduli(args.emoduli, args.e_min, args.e_max))
+    r_min, r_max, e_min, e_max = (
+        given if given is not None else default for given, default in zip(
+            (args.r_min, args.r_max, args.e_min, args.e_max),
+            sampling.scene_ranges(scene)))
+    return (sampling.sample_radii(args.radii, r_min, r_max),
+            sampling.sample_emoduli(args.emoduli, e_min, e_max))
 
 
 def add_runner_arguments(ap: argparse.ArgumentParser) -> None:

@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             emoduli = moduli_reached(args.like, scene)
             radii = list(emoduli)
         else:
-            radii, emoduli = sampling_from_args(args)
+            radii, emoduli = sampling_from_args(args, scene)
         summary = run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,

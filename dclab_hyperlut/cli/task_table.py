@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         if identifier in shipped:
             raise ValueError(f"{identifier!r} is a shipped table's "
                              "identifier; choose another (--identifier)")
-        radii, emoduli = sampling_from_args(args)
+        radii, emoduli = sampling_from_args(args, scene)
         summary = run_campaign(
             store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,

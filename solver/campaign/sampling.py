@@ -6,9 +6,12 @@ spread) and Young's moduli equidistant in ``E^(-1/2)`` (more moduli at
 the soft end, where the deformation changes fastest: ``D ~ E^-2`` at
 small deformation).
 
-The default ranges are for the reference channel of the tables
-(W = 20 µm, Q = 0.04 µL/s): radii whose spheres project onto 30-290 µm²,
-moduli 0.3-30 kPa.
+The default ranges are for the reference scene of the tables
+(W = 20 µm, Q = 0.04 µL/s, the seed paper's power law): radii whose
+spheres project onto 30-290 µm², moduli 0.3-30 kPa. In another scene
+(:func:`scene_ranges`) they are mapped with Mietke's laws: the radii
+with the channel width, the moduli with the stress scale, so that a
+campaign covers the same part of the area-deformation plane.
 """
 from __future__ import annotations
 
@@ -16,6 +19,10 @@ import math
 
 import numpy as np
 import numpy.typing as npt
+
+from ...scale import emodulus_factor
+from ..core.scene import Fluid, Scene
+from ..tables.build import reference_viscosity
 
 #: Projected areas ``pi r²`` of the default radii [µm²]
 AREA_RANGE = (30.0, 290.0)
@@ -31,6 +38,42 @@ E_MAX = 30.0
 #: Default densities: numbers of radii and of moduli (1200 runs)
 NUM_RADII = 30
 NUM_EMODULI = 40
+
+
+#: The scene of the default ranges: channel width [µm], flow rate [µL/s]
+#: and fluid (the seed paper's 0.6 % MC-PBS power law)
+REFERENCE_CHANNEL_WIDTH = 20.0
+REFERENCE_FLOW_RATE = 0.04
+REFERENCE_FLUID = Fluid()
+
+
+def scene_ranges(scene: Scene) -> tuple[float, float, float, float]:
+    """The default ranges mapped to a scene with Mietke's laws
+
+    Parameters
+    ----------
+    scene
+        The campaign's scene (its channel width, flow rate and fluid)
+
+    Returns
+    -------
+    r_min, r_max
+        Radii [µm]: :data:`R_MIN`, :data:`R_MAX` times ``W / 20 µm``
+    e_min, e_max
+        Young's moduli [kPa]: :data:`E_MIN`, :data:`E_MAX` times the
+        modulus factor from the reference scene to `scene`
+        (:func:`dclab_hyperlut.scale.emodulus_factor`, the viscosities
+        as the tables' reference viscosities)
+    """
+    length = scene.channel_width / REFERENCE_CHANNEL_WIDTH
+    stress = float(emodulus_factor(
+        REFERENCE_CHANNEL_WIDTH, scene.channel_width,
+        REFERENCE_FLOW_RATE, scene.flow_rate,
+        reference_viscosity(REFERENCE_FLUID, REFERENCE_CHANNEL_WIDTH,
+                            REFERENCE_FLOW_RATE),
+        reference_viscosity(scene.fluid, scene.channel_width,
+                            scene.flow_rate)))
+    return R_MIN * length, R_MAX * length, E_MIN * stress, E_MAX * stress
 
 
 def equidistant(num: int, low: float, high: float, power: float
