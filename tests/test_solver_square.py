@@ -403,9 +403,13 @@ def test_square_continuation_remeshes(monkeypatch, seed_square):
     print("D remeshed / not", res.deform / soft.shape.deform)
     assert res.deform == pytest.approx(soft.shape.deform, rel=0.02)
     assert res.volume == pytest.approx(soft.shape.volume, rel=1e-6)
-    # not measured after a remeshing (the sphere is not the mesh's
-    # interface any more)
-    assert res.peak_surface_pressure is None
+    # measured after a remeshing on the interface's faces: the shear
+    # close to the first mesh's (the peak pressure moves with the coarse
+    # fluid mesh by about 10 %: test_remeshed_stresses)
+    from dclab_hyperlut.solver.square.surface_stress import surface_stresses
+    first = surface_stresses(seed_square[0])
+    assert res.peak_surface_shear == pytest.approx(first.peak_shear,
+                                                   rel=0.03)
     # the surface's smallest stretch, through the reference map: the
     # first mesh's state gives the same
     from dclab_hyperlut.solver.core.surface_stretch import (
@@ -456,6 +460,52 @@ def test_square_surface_stresses(resolution, imbalance, request):
     scale = np.sum(np.abs(st.pressure * np.cos(theta)) * st.weights)
     assert abs(st.axial_force()) < imbalance * scale
     assert st.peak_pressure > 0 and st.peak_shear > 0
+
+
+def test_face_stresses_on_the_first_and_a_remeshed_mesh(seed_square):
+    """The interface faces' sampling of the stresses: on the first mesh
+    the peaks of the sphere's grid (measured -1.6 % pressure, -0.1 %
+    shear with 33 faces at coarse), on a remeshed mesh the current area
+    and the force balance (measured 2 % of the traction's scale)"""
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
+    from dclab_hyperlut.solver.square.surface_stress import (face_stresses,
+                                                             surface_stresses)
+    model, _, _ = seed_square
+    grid, faces = surface_stresses(model), face_stresses(model, order=5)
+    assert np.sum(faces.weights) == pytest.approx(np.sum(grid.weights),
+                                                  rel=1e-3)
+    assert faces.peak_pressure == pytest.approx(grid.peak_pressure,
+                                                rel=0.03)
+    assert faces.peak_shear == pytest.approx(grid.peak_shear, rel=0.01)
+    new = remesh_fluid(model)
+    assert new.newton(maxit=30).converged
+    st = face_stresses(new, order=5)
+    assert np.sum(st.weights) == pytest.approx(np.sum(grid.weights),
+                                               rel=1e-3)
+    scale = np.sum(np.abs(st.traction_x) * st.weights)
+    assert abs(st.axial_force()) < 0.03 * scale
+
+
+@pytest.mark.slow
+def test_remeshed_stresses():
+    """Medium seed cell at 3 kPa: the peaks on a remeshed mesh against
+    the first mesh's (measured +0.0 % pressure, -1.5 % shear)"""
+    from dclab_hyperlut.solver.square.geometry import REMESHED_STRESS_ORDER
+    from dclab_hyperlut.solver.square.model import SquareFSI
+    from dclab_hyperlut.solver.square.remesh.remesh_fluid import remesh_fluid
+    from dclab_hyperlut.solver.square.surface_stress import (face_stresses,
+                                                             surface_stresses)
+    model = SquareFSI(Scene(geometry="square", emodulus=1000.0,
+                            resolution="medium"))
+    assert model.stiff_start().converged
+    model.set_emodulus(3.0)
+    assert model.newton(maxit=30).converged
+    first = surface_stresses(model)
+    new = remesh_fluid(model)
+    assert new.newton(maxit=30).converged
+    st = face_stresses(new, order=REMESHED_STRESS_ORDER)
+    assert st.peak_pressure == pytest.approx(first.peak_pressure, rel=5e-3)
+    assert st.peak_shear == pytest.approx(first.peak_shear, rel=0.02)
 
 
 @pytest.mark.parametrize("domain", ["eighth", "quarter"])

@@ -10,8 +10,15 @@ from .mesh import MeshSpec3D
 from .model import SquareFSI
 from .remesh import remesh_fluid as fluid_remeshing
 from .shape import measure
-from .surface_stress import surface_stresses
+from .surface_stress import face_stresses, surface_stresses
 from .surface_stretch import surface_metric
+
+#: Quadrature order of the interface's faces where the stresses are
+#: sampled after a remeshing (twelve points a face); medium seed cell at
+#: 3 kPa: the first mesh's faces give the peaks of its sphere grid to
+#: -0.4 % (pressure) and 0.0 % (shear), a remeshed mesh those of the
+#: first to +0.0 % and -1.5 % (docs/validation-square.md)
+REMESHED_STRESS_ORDER = 5
 
 
 class Square:
@@ -41,12 +48,13 @@ class Square:
     def rotational_volume(self, model, shape: ShapeObservables) -> float:
         return model.last_shape.volume_rotational
 
-    def surface_stresses(self, model) -> StressPeaks | None:
-        # after a remeshing the sphere's points are no longer the
-        # interface of the mesh: the stresses are not measured
-        if model.reference_map is not None:
-            return None
-        return surface_stresses(model)
+    def surface_stresses(self, model) -> StressPeaks:
+        # the stress-free sphere's grid on the first mesh; after a
+        # remeshing the sphere is no longer the mesh's interface: the
+        # interface faces' quadrature points
+        if model.reference_map is None:
+            return surface_stresses(model)
+        return face_stresses(model, order=REMESHED_STRESS_ORDER)
 
     def surface_metric(self, model, polar, azimuth, depth: float):
         return surface_metric(model, polar, azimuth, depth)
