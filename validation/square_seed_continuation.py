@@ -31,7 +31,8 @@ SEED_RADIUS = 7.82  # [um]
 def main() -> None:
     from dclab_hyperlut.cli.scene_options import (add_bending_argument,
                                                   bending_from_args)
-    from dclab_hyperlut.solver.core.continuation import continuation
+    from dclab_hyperlut.solver.core.continuation import (RIGID_EMODULUS,
+                                                        continuation)
     from dclab_hyperlut.solver.core.scene import Scene
     from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.remesh import (
@@ -57,7 +58,8 @@ def main() -> None:
     ap.add_argument("--umfpack-below", type=float, metavar="E",
                     help="factorise with UMFPACK instead of Pardiso once "
                          "the continuation has passed this modulus [kPa] "
-                         "(the steps to the next target on)")
+                         "(the steps to the next target on; from the "
+                         "stiff start when E is at least its 1000 kPa)")
     args = ap.parse_args()
     if args.log_solves:
         _log_solves()
@@ -73,6 +75,9 @@ def main() -> None:
     print("| E [kPa] | D | area [um^2] | D ref | D / D ref | min J | "
           "remeshings | s | reason |")
     print("|---|---|---|---|---|---|---|---|---|")
+    if (args.umfpack_below is not None
+            and args.umfpack_below >= RIGID_EMODULUS):
+        SquareFSI.inverses = ("umfpack",)
     t0 = time.perf_counter()
     for res in continuation(scene, args.emoduli, min_step=args.min_step):
         e = res.scene["emodulus"]
