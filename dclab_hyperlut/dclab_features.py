@@ -4,18 +4,23 @@
 imported (with the tables, :mod:`._dclab_hook`). Like dclab's
 ``emodulus`` they are computed from the dataset's ``[calculation]
 emodulus lut``, ``[setup]`` channel width and flow rate and
-``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`.
-The table is the dataset's ``emodulus lut`` where that is one of this
+``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`;
+the stresses (``lut_peak_pressure``, ``lut_peak_shear``) also from the
+medium, its viscosity model and temperature, as ``emodulus`` (and are
+unavailable where dclab's ``emodulus`` would lack them). The table is the dataset's ``emodulus lut`` where that is one of this
 package's tables, else :data:`FALLBACK_TABLE` (dclab's tables carry the
 modulus alone, and DCscope offers only dclab's built-in tables as
 ``emodulus lut``).
 
-DCscope loads plugin features from a recipe file
-(:data:`RECIPE`, ``dclab_hyperlut/recipes/dclab_hyperlut_features.py``),
-which hands this module's features to dclab anew.
+DCscope loads plugin features from recipe files, one availability check
+each: :data:`RECIPE` (``dclab_hyperlut/recipes/dclab_hyperlut_features.py``,
+the quantities that do not depend on the medium) and
+:data:`STRESS_RECIPE` (``.../dclab_hyperlut_stresses.py``); each hands its
+features to dclab anew.
 """
 from __future__ import annotations
 
+import hashlib
 import pathlib
 
 #: dclab feature name -> (record quantity, label)
@@ -28,11 +33,17 @@ FEATURES = {
                               "Rotational volume from the LUT [µm³]"),
     "lut_strain_along": ("strain_along", "Strain along the flow (LUT)"),
     "lut_strain_across": ("strain_across", "Strain across the flow (LUT)"),
+    "lut_peak_pressure": ("peak_pressure",
+                          "Peak surface pressure from the LUT [Pa]"),
+    "lut_peak_shear": ("peak_shear",
+                       "Peak surface shear stress from the LUT [Pa]"),
 }
 
-#: The recipe file for DCscope's "Plugin features" preferences
+#: The recipe files for DCscope's "Plugin features" preferences: the
+#: quantities that do not depend on the medium, and the stresses
 RECIPE = pathlib.Path(__file__).parent / "recipes" \
     / "dclab_hyperlut_features.py"
+STRESS_RECIPE = RECIPE.with_name("dclab_hyperlut_stresses.py")
 
 #: The table of a dataset whose ``emodulus lut`` is none of ours: the
 #: square channel's (RT-DC's channels are square)
@@ -61,11 +72,55 @@ def _table_of(ds):
     return load_table(FALLBACK_TABLE)
 
 
-def available(ds):
-    """dclab's availability check: the table's identifier (hashable, for
-    dclab's cache of computed features), or False"""
+def needs_medium(name: str) -> bool:
+    """Whether the feature `name` is a stress (scaled with the medium's
+    viscosity, like the modulus)"""
+    from .quantities import QUANTITIES
+    return QUANTITIES[FEATURES[name][0]].law == "stress"
+
+
+def recipe_of(name: str) -> pathlib.Path:
+    """The recipe file of the feature `name`"""
+    return STRESS_RECIPE if needs_medium(name) else RECIPE
+
+
+def recipe_names(recipe: str | pathlib.Path) -> list[str]:
+    """The features of a recipe file (:data:`RECIPE` or
+    :data:`STRESS_RECIPE`)"""
+    return [n for n in FEATURES
+            if recipe_of(n).name == pathlib.Path(recipe).name]
+
+
+def available(ds, medium: bool = False):
+    """dclab's availability check: the table's identifier, with `medium`
+    also the dataset's medium settings (hashable, for dclab's cache of
+    computed features), or False"""
     table = _table_of(ds)
-    return False if table is None else table.identifier
+    if table is None:
+        return False
+    if not medium:
+        return table.identifier
+    settings = _medium_settings(ds, table)
+    return False if settings is None else f"{table.identifier}|{settings}"
+
+
+def _medium_settings(ds, table) -> str | None:
+    """The medium, viscosity model and temperature the stresses are
+    scaled with (:func:`~dclab_hyperlut.dataset.resolve_settings`), as a
+    string (per-event temperatures by their digest); None where they are
+    missing or invalid"""
+    import numpy as np
+
+    from .dataset import resolve_settings
+    from .errors import DatasetError
+    try:
+        kw = resolve_settings(ds, lut_data=table)
+    except DatasetError:
+        return None
+    temp = kw["temperature"]
+    if np.ndim(temp):
+        temp = hashlib.md5(np.ascontiguousarray(temp).tobytes()).hexdigest()
+    return f"{kw['medium']}|{kw['visc_model']}|{temp}"
 
 
 def compute(ds, names: list[str] | None = None) -> dict:
@@ -86,6 +141,16 @@ def _method(names: list[str]):
     return method
 
 
+def _check(names: list[str]):
+    """:func:`available` for `names` (with the medium if one of them is
+    a stress)"""
+    medium = any(needs_medium(n) for n in names)
+
+    def check(ds):
+        return available(ds, medium)
+    return check
+
+
 def recipe_info(names: list[str] | None = None) -> dict:
     """dclab's plugin ``info`` dictionary for the features `names`
     (default: all of :data:`FEATURES`), whose method computes them all"""
@@ -103,7 +168,7 @@ def recipe_info(names: list[str] | None = None) -> dict:
         "feature labels": [FEATURES[n][1] for n in names],
         "features required": ["area_um", "deform"],
         "config required": _CONFIG,
-        "method check required": available,
+        "method check required": _check(names),
         "scalar feature": [True] * len(names),
         "version": __version__,
     }
@@ -124,17 +189,27 @@ def register() -> list:
     # one recipe each: a feature asked for computes only its own
     # quantity (one grid), not all of them; the recipe's path, as for a
     # recipe file (DCscope compares every plugin feature's path)
-    return [PlugInFeature(name, recipe_info([name]), plugin_path=RECIPE)
+    return [PlugInFeature(name, recipe_info([name]),
+                          plugin_path=recipe_of(name))
             for name in FEATURES]
 
 
-def unregister() -> None:
-    """Remove this module's features from dclab (before a recipe file
-    registers them again)"""
+def unregister(names: list[str] | None = None) -> None:
+    """Remove this module's features `names` (default: all) from dclab
+    (before a recipe file registers them again)"""
     from dclab.rtdc_dataset.feat_anc_plugin.plugin_feature import (
         remove_plugin_feature)
     for feature in _registered():
-        remove_plugin_feature(feature)
+        if names is None or feature.feature_name in names:
+            remove_plugin_feature(feature)
+
+
+def recipe(path: str | pathlib.Path) -> dict:
+    """What a recipe file does: its features removed from dclab, and the
+    ``info`` dictionary from which dclab makes them anew"""
+    names = recipe_names(path)
+    unregister(names)
+    return recipe_info(names)
 
 
 def _registered() -> list:

@@ -70,6 +70,43 @@ def test_plugin_features_in_dclab(blood):
         np.testing.assert_allclose(got[inside], ref[inside], rtol=4e-4)
 
 
+def test_stress_features_need_the_medium(blood, table_file):
+    """The stresses are scaled like the modulus: with the synthetic
+    table's stress columns equal to its modulus, ds["lut_peak_pressure"]
+    is get_emodulus at the dataset's [calculation] settings; without a
+    medium and temperature they are unavailable, as dclab's emodulus"""
+    calc = blood.config["calculation"]
+    for key in ("emodulus medium", "emodulus temperature",
+                "emodulus viscosity model", "emodulus viscosity"):
+        calc.pop(key, None)
+    blood.config["setup"].pop("temperature", None)
+    assert "temp" not in blood  # this measurement has no temperatures
+    assert "lut_peak_pressure" not in blood
+    assert "lut_volume" in blood
+    calc["emodulus medium"] = "0.49% MC-PBS"
+    calc["emodulus temperature"] = 23.0
+    calc["emodulus viscosity model"] = "buyukurganci-2022"
+    assert "lut_peak_pressure" in blood and "lut_peak_shear" in blood
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", errors.LookupTableExceededWarning)
+        got = blood["lut_peak_shear"]
+        ref = hl.get_emodulus(
+            blood["deform"], blood["area_um"], medium="0.49% MC-PBS",
+            channel_width=blood.config["setup"]["channel width"],
+            flow_rate=blood.config["setup"]["flow rate"],
+            px_um=blood.config["imaging"]["pixel size"], temperature=23.0,
+            visc_model="buyukurganci-2022", lut_data=str(table_file))
+    assert np.isfinite(got).sum() >= 5
+    np.testing.assert_array_equal(got, ref)
+    # another temperature is another feature (dclab's cache follows)
+    calc["emodulus temperature"] = 25.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", errors.LookupTableExceededWarning)
+        warmer = blood["lut_peak_shear"]
+    inside = np.isfinite(got)
+    assert np.all(warmer[inside] < got[inside])
+
+
 def test_dclab_tables_fall_back_to_ours(shared_rtdc):
     """dclab's tables carry the modulus alone (and are all DCscope
     offers): the features come from HE-3D-NGS-26 then, as
@@ -114,6 +151,7 @@ def test_recipe_file_as_dcscope_loads_it(shared_rtdc, table_file):
 import warnings
 import dclab
 feats = dclab.load_plugin_feature({str(dclab_features.RECIPE)!r})
+feats += dclab.load_plugin_feature({str(dclab_features.STRESS_RECIPE)!r})
 print(sorted(f.feature_name for f in feats))
 from dclab.features.emodulus.load import EXTERNAL_LUTS
 print("HE-3D-NGS-26" in EXTERNAL_LUTS)

@@ -35,9 +35,9 @@ STORE = {"peak_pressure": "peak_surface_pressure",
 
 def _run(args):
     medium, radius, resolution = args
+    import dclab_hyperlut as dh
     from dclab_hyperlut.solver import Fluid, Scene, simulate
     from dclab_hyperlut.viscosity import PowerLaw
-    import dclab_hyperlut as dh
     law = PowerLaw.from_medium(medium, TEMPERATURE)
     table = dh.load_table("HE-2D-NGS-26")
     from dclab_hyperlut import scale

@@ -32,7 +32,7 @@ def main() -> None:
     from dclab_hyperlut.cli.scene_options import (add_bending_argument,
                                                   bending_from_args)
     from dclab_hyperlut.solver.core.continuation import (RIGID_EMODULUS,
-                                                        continuation)
+                                                         continuation)
     from dclab_hyperlut.solver.core.scene import Scene
     from dclab_hyperlut.solver.square.model import SquareFSI
     from dclab_hyperlut.solver.square.remesh import (
