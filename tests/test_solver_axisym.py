@@ -643,6 +643,18 @@ def test_largest_corner_beyond_the_reference():
     assert last.deform > 0.1076
 
 
+@pytest.mark.slow
+def test_surface_stresses_after_a_remeshing():
+    """Every point of the surface is found in the fluid after a fluid
+    remeshing (r = 3.09 um at 0.451 kPa, coarse: netgen's point search
+    missed two points by the equator up to an offset of 1e-3)"""
+    res = simulate(Scene(radius=3.0901936161855166, emodulus=0.451228,
+                         resolution="coarse"))
+    assert res.converged and res.remeshings >= 1
+    assert np.isfinite(res.peak_surface_pressure)
+    assert np.isfinite(res.peak_surface_shear)
+
+
 def test_surface_stresses_of_a_rigid_sphere():
     """Force-free rigid sphere in Poiseuille flow: the integrated surface
     traction vanishes (the solver imposes it variationally, the stresses

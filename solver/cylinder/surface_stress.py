@@ -19,8 +19,11 @@ STRESS_POINTS = 401
 
 #: Offsets of the evaluation points into the fluid, relative to their
 #: distance from the cell's centre (a point on the curved boundary may
-#: fall in the cell's elements; the next offset is tried there)
-FLUID_OFFSETS = (1e-6, 1e-4, 1e-3)
+#: fall in the cell's elements, or netgen's point search miss it; the
+#: next offset is tried there). Measured: after a remeshing of r = 3.09
+#: um at 0.451 kPa (coarse) the search missed two points by the equator
+#: up to 1e-3, and found them at 3e-3
+FLUID_OFFSETS = (1e-6, 1e-4, 1e-3, 3e-3, 1e-2)
 
 
 @dataclass
