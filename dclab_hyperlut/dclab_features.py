@@ -7,8 +7,9 @@ emodulus lut``, ``[setup]`` channel width and flow rate and
 ``[imaging]`` pixel size, through :func:`~dclab_hyperlut.get_quantity`;
 the stresses (``lut_peak_pressure``, ``lut_peak_shear``) also from the
 medium, its viscosity model and temperature, as ``emodulus`` (and are
-unavailable where dclab's ``emodulus`` would lack them). The table is the dataset's ``emodulus lut`` where that is one of this
-package's tables, else :data:`FALLBACK_TABLE` (dclab's tables carry the
+unavailable where dclab's ``emodulus`` would lack them). The table is
+the dataset's ``emodulus lut`` where that is one of this package's
+tables, else :data:`FALLBACK_TABLE` (dclab's tables carry the
 modulus alone, and DCscope offers only dclab's built-in tables as
 ``emodulus lut``).
 

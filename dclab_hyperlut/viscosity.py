@@ -374,6 +374,7 @@ def b22_power_law(medium: str, kelvin: float | npt.NDArray
     a, beta = B22_MEDIA[medium]
     return np.log(a) + B22_LAMBDA / kelvin, B22_ALPHA * kelvin + beta
 
+
 def viscosity_herold_2017(medium: str, channel_width: float,
                           flow_rate: float, temperature: float | npt.NDArray
                           ) -> float | npt.NDArray:
