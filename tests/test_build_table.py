@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from dclab_hyperlut.solver import Fluid, Scene
@@ -123,3 +124,31 @@ def test_build_table_refuses(tmp_path):
     assert built.table.provenance["resolution"] == "medium"
     assert reference_viscosity(Fluid(), 20, 0.04) == pytest.approx(
         6.056, abs=1e-3)
+
+
+def test_build_table_from_a_rerun_and_its_store(tmp_path):
+    """Several stores: each (radius, modulus) from the first store whose
+    run converged there; the rerun's stall is filled from the store it
+    reran, and the table equals the one of that store alone"""
+    emoduli = sample_emoduli(10)
+    r_stall = round(float(RADII[1]), 6)
+    first, rerun = tmp_path / "first.h5", tmp_path / "rerun.h5"
+    run_fake(first, FakeRunner(), RADII, emoduli)
+    run_fake(rerun, FakeRunner(stall_below={r_stall: 1.0}), RADII, emoduli)
+    alone = build_table(first, output=tmp_path / "a.h5", min_runs=10,
+                        densify=1)
+    both = build_table([rerun, first], output=tmp_path / "b.h5",
+                       min_runs=10, densify=1)
+    pd.testing.assert_frame_equal(both.table.records, alone.table.records)
+    below = sum(e < 1.0 for e in emoduli)
+    assert both.counts == {"stored": 40, "converged": 40,
+                           "valid": alone.counts["valid"]}
+    assert both.table.provenance["run_stores"] == [
+        f"rerun.h5: {alone.counts['valid'] - below} valid runs",
+        f"first.h5: {below} valid runs"]
+    # a store of another scene is refused, naming both
+    other = tmp_path / "other.h5"
+    run_fake(other, FakeRunner(), RADII, emoduli,
+             scene=SCENE.with_(resolution="medium"))
+    with pytest.raises(ValueError, match="several scenes"):
+        build_table([first, other], output=tmp_path / "c.h5", min_runs=10)

@@ -13,7 +13,11 @@ def add_parser(subparsers) -> None:
                     "print what was removed, add records interpolated "
                     "between the runs (--densify) and write the table "
                     "(default: lut_data/<identifier>.h5).")
-    ap.add_argument("store", metavar="STORE", help="run store (HDF5)")
+    ap.add_argument("store", metavar="STORE", nargs="+",
+                    help="run store (HDF5); with several, a radius and "
+                         "modulus comes from the first store whose run "
+                         "there converged (a rerun first, the store it "
+                         "reran after it)")
     ap.add_argument("--identifier", metavar="ID",
                     help="table identifier (default HE-2D-NGS-26 for the "
                          "cylinder, HE-3D-NGS-26 for the square channel)")

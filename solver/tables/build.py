@@ -34,6 +34,7 @@ import math
 import os
 import pathlib
 import re
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -166,6 +167,25 @@ def _campaign_runs(runs: pd.DataFrame, scene: Scene | None) -> pd.DataFrame:
     return runs
 
 
+def _store_runs(store_paths: list[pathlib.Path], scene: Scene | None,
+                stored_before: str | None) -> pd.DataFrame:
+    """The runs of the stores, one per (radius, modulus): the first
+    store's that converged there, else the first store's failed one"""
+    frames = []
+    for rank, path in enumerate(store_paths):
+        runs = read_runs(path)
+        if stored_before is not None:
+            limit = pd.Timestamp(stored_before, tz="UTC").timestamp()
+            runs = runs[runs["stored"].astype(float) < limit]
+        frames.append(runs.assign(store=path.name, _rank=rank))
+    runs = _campaign_runs(pd.concat(frames, ignore_index=True), scene)
+    failed = ~runs["converged"].astype(bool)
+    runs = runs.assign(_rank=runs["_rank"] + len(frames) * failed)
+    return (runs.sort_values("_rank", kind="stable")
+            .drop_duplicates("key").drop(columns="_rank")
+            .sort_index())
+
+
 def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
                report: CleaningReport, factor: int) -> pd.DataFrame:
     """The table's records: the valid runs and, for `factor` > 1, the
@@ -214,7 +234,8 @@ def _at_deform(records: pd.DataFrame, deform: float) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=records.columns, dtype=float)
 
 
-def build_table(store_path: str | os.PathLike,
+def build_table(store_path: str | os.PathLike
+                | Sequence[str | os.PathLike],
                 identifier: str | None = None,
                 output: str | os.PathLike | None = None,
                 scene: Scene | None = None,
@@ -227,7 +248,10 @@ def build_table(store_path: str | os.PathLike,
     Parameters
     ----------
     store_path
-        The run store (:mod:`dclab_hyperlut.solver.campaign.store`)
+        The run store (:mod:`dclab_hyperlut.solver.campaign.store`), or
+        several: a (radius, modulus) is taken from the first store
+        whose run there converged (a rerun that measures more first,
+        the store it reran after it for what the rerun did not reach)
     identifier
         Table identifier (default :func:`default_identifier`)
     output
@@ -261,12 +285,15 @@ def build_table(store_path: str | os.PathLike,
         Fewer than `min_runs` valid runs, several scenes in the store
         without `scene`, or a bad identifier
     """
-    runs = _campaign_runs(read_runs(store_path), scene)
-    if stored_before is not None:
-        limit = pd.Timestamp(stored_before, tz="UTC").timestamp()
-        runs = runs[runs["stored"].astype(float) < limit]
+    paths = ([pathlib.Path(store_path)]
+             if isinstance(store_path, (str, os.PathLike))
+             else [pathlib.Path(p) for p in store_path])
+    if not paths:
+        raise ValueError("No run store given!")
+    runs = _store_runs(paths, scene, stored_before)
+    names = ", ".join(f"'{p}'" for p in paths)
     if not len(runs):
-        raise ValueError(f"The store '{store_path}' holds no runs"
+        raise ValueError(f"The store {names} holds no runs"
                          + (" of this scene" if scene is not None else "")
                          + "!")
     scene = scene_from_dict(runs["scene"].iloc[0])
@@ -282,7 +309,7 @@ def build_table(store_path: str | os.PathLike,
               "valid": int(len(cleaned))}
     if len(cleaned) < min_runs:
         raise ValueError(
-            f"Only {len(cleaned)} valid runs in '{store_path}' ({len(runs)} "
+            f"Only {len(cleaned)} valid runs in {names} ({len(runs)} "
             f"stored, {len(converged)} converged, {len(report.removed)} "
             f"removed by the cleaning); a table needs at least {min_runs}.")
     records = _densified(cleaned, converged, report, densify)
@@ -308,6 +335,9 @@ def build_table(store_path: str | os.PathLike,
         "runs_stored": counts["stored"],
         "runs_converged": counts["converged"],
         "runs_valid": counts["valid"],
+        "run_stores": [f"{path.name}: "
+                       f"{int((cleaned['store'] == path.name).sum())} "
+                       "valid runs" for path in paths],
         "cleaning": report.summary(),
         "densify": (f"{len(records) - len(hull) - counts['valid']} records "
                     "interpolated "
