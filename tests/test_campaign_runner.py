@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import pathlib
 import signal
@@ -242,6 +243,33 @@ def test_campaign_like_another_store(tmp_path):
         run_fake(tmp_path / "x.h5", FakeRunner(), [5.5], plan)
 
 
+class StressedBut(FakeRunner):
+    """Fake runs with a peak pressure, but none at one radius's soft
+    moduli (runs after a remeshing before the solver measured it)"""
+
+    def __call__(self, scene, emoduli, **options):
+        for res in super().__call__(scene, emoduli, **options):
+            if res.converged and not (
+                    math.isclose(scene.radius, RADII[2], rel_tol=1e-9)
+                    and res.emodulus_reached < 1.0):
+                res.peak_surface_pressure = 500.0
+            yield res
+
+
+def test_campaign_like_another_store_where_it_lacks(tmp_path):
+    """--lacking: only the radii with a converged run lacking the
+    quantity, with all their moduli; an unknown quantity is named"""
+    first = tmp_path / "first.h5"
+    run_fake(first, StressedBut(), RADII, EMODULI)
+    plan = planning.moduli_reached(first, SCENE,
+                                   lacking="peak_surface_pressure")
+    assert plan == {RADII[2]: sorted(EMODULI, reverse=True)}
+    everything = planning.moduli_reached(first, SCENE)
+    assert len(everything) == len(RADII)
+    with pytest.raises(ValueError, match="stores no quantity 'peak_stress'"):
+        planning.moduli_reached(first, SCENE, lacking="peak_stress")
+
+
 def test_local_processes_single_threaded(tmp_path):
     """The default executor: spawned processes, one thread each"""
     store = tmp_path / "runs.h5"
@@ -267,8 +295,6 @@ def test_dask_cluster(tmp_path):
                                poll=0.05)
     assert summary.complete and summary.stored == 6
     assert len(read_runs(store)) == 6
-
-
 
 
 def test_real_solver_smoke(tmp_path):

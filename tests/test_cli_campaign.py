@@ -61,7 +61,9 @@ def test_cli_campaign_and_build_table(tmp_path, monkeypatch, capsys):
                        (["--chord-contraction", "1"],
                         "chord_contraction must lie"),
                        (["--like", str(tmp_path / "none.h5")],
-                        "no converged run")):
+                        "no converged run"),
+                       (["--lacking", "peak_surface_pressure"],
+                        "--lacking needs --like OTHER")):
         assert cli.main(["campaign", str(tmp_path / "m2.h5"),
                          "--no-progress", *bad]) == 1
         assert error in capsys.readouterr().err

@@ -45,6 +45,9 @@ def add_parser(subparsers) -> None:
                     help="the radii and moduli of the converged runs of "
                          "the run store OTHER (same scene up to the "
                          "resolution), instead of the sampling")
+    ap.add_argument("--lacking", metavar="NAME",
+                    help="with --like: only the radii where a converged "
+                         "run of OTHER lacks the stored quantity NAME")
     for flag, what in (
             ("--retry-failed", "run not-converged runs again"),
             ("--contour", "store the contours (about 64 kB per run)"),
@@ -58,8 +61,10 @@ def run(args: argparse.Namespace) -> int:
     from ..solver.campaign.runner import run_campaign
     try:
         scene = scene_from_args(args)
+        if args.lacking and not args.like:
+            raise ValueError("--lacking needs --like OTHER")
         if args.like:
-            emoduli = moduli_reached(args.like, scene)
+            emoduli = moduli_reached(args.like, scene, lacking=args.lacking)
             radii = list(emoduli)
         else:
             radii, emoduli = sampling_from_args(args, scene)

@@ -7,6 +7,7 @@ import os
 from typing import Mapping, Sequence
 
 import numpy as np
+import pandas as pd
 
 from ..core.scene import Scene
 from .store import family_key, read_runs, run_key, scene_from_dict
@@ -25,7 +26,8 @@ def moduli_of(emoduli: Moduli, radius: float) -> Sequence[float]:
     raise ValueError(f"no Young's moduli given for the radius {radius} um")
 
 
-def moduli_reached(store_path: str | os.PathLike, scene: Scene
+def moduli_reached(store_path: str | os.PathLike, scene: Scene,
+                   lacking: str | None = None
                    ) -> dict[float, list[float]]:
     """The radii and moduli of another campaign's converged runs
 
@@ -42,6 +44,12 @@ def moduli_reached(store_path: str | os.PathLike, scene: Scene
     scene
         The new campaign's scene: the stored runs must have the same
         scene up to radius, modulus and resolution preset
+    lacking
+        A stored quantity (a column of
+        :func:`~dclab_hyperlut.solver.campaign.store.read_runs`, e.g.
+        ``peak_surface_pressure``): only the radii with a converged run
+        that lacks it (NaN), all of their moduli (a continuation
+        reaches the soft ones only through the stiff ones)
 
     Returns
     -------
@@ -56,6 +64,13 @@ def moduli_reached(store_path: str | os.PathLike, scene: Scene
     if frame.empty:
         raise ValueError(f"{store_path} holds no converged run of this "
                          "scene (up to the resolution preset)")
+    if lacking is not None:
+        if lacking not in frame:
+            raise ValueError(f"{store_path} stores no quantity '{lacking}'"
+                             f"; it stores: {', '.join(sorted(frame))}")
+        values = pd.to_numeric(frame[lacking], errors="coerce")
+        radii = frame["radius"].astype(float)[values.isna()]
+        frame = frame[frame["radius"].astype(float).isin(set(radii))]
     out: dict[float, list[float]] = {}
     for radius, emod in zip(frame["radius"].astype(float),
                             frame["emodulus"].astype(float)):
