@@ -146,6 +146,12 @@ def test_build_table_from_a_rerun_and_its_store(tmp_path):
     assert both.table.provenance["run_stores"] == [
         f"rerun.h5: {alone.counts['valid'] - below} valid runs",
         f"first.h5: {below} valid runs"]
+    # --stored-before limits the last store alone: the rerun stays whole
+    late = build_table([rerun, first], output=tmp_path / "l.h5", min_runs=10,
+                       densify=1, stored_before="2000-01-01")
+    assert late.table.provenance["run_stores"] == [
+        f"rerun.h5: {alone.counts['valid'] - below} valid runs",
+        "first.h5: 0 valid runs"]
     # a store of another scene is refused, naming both
     other = tmp_path / "other.h5"
     run_fake(other, FakeRunner(), RADII, emoduli,

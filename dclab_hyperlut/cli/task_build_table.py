@@ -36,7 +36,8 @@ def add_parser(subparsers) -> None:
     ap.add_argument("--stored-before", metavar="UTC",
                     help="only the runs stored before this UTC time, e.g. "
                          "'2026-12-18 20:27' (the table again from the "
-                         "runs it was built from)")
+                         "runs it was built from); with several stores, "
+                         "of the last")
     ap.set_defaults(run=run)
 
 

@@ -170,11 +170,12 @@ def _campaign_runs(runs: pd.DataFrame, scene: Scene | None) -> pd.DataFrame:
 def _store_runs(store_paths: list[pathlib.Path], scene: Scene | None,
                 stored_before: str | None) -> pd.DataFrame:
     """The runs of the stores, one per (radius, modulus): the first
-    store's that converged there, else the first store's failed one"""
+    store's that converged there, else the first store's failed one;
+    of the last store only those stored before `stored_before`"""
     frames = []
     for rank, path in enumerate(store_paths):
         runs = read_runs(path)
-        if stored_before is not None:
+        if stored_before is not None and rank == len(store_paths) - 1:
             limit = pd.Timestamp(stored_before, tz="UTC").timestamp()
             runs = runs[runs["stored"].astype(float) < limit]
         frames.append(runs.assign(store=path.name, _rank=rank))
@@ -269,7 +270,8 @@ def build_table(store_path: str | os.PathLike
     stored_before
         Only the runs stored before this UTC time ("2026-12-18 20:27"):
         a table again from the runs it was built from, while the
-        store has grown
+        store has grown; with several stores it limits the last (the
+        store the others reran)
     **cleaning
         Passed to :func:`.cleaning.clean_runs` (model, degree,
         threshold, atol, deform_min, seed)
