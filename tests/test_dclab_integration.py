@@ -222,7 +222,7 @@ def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
 
     Independent reference: the records of dclab's HE-3D-FEM-22 (COMSOL,
     same scene), looked up in ours by dclab in the reference conditions,
-    D > 5e-4: 85 % of them inside ours (its runs reach D 0.024-0.07).
+    D > 5e-4: 85 % of them inside ours (its runs reach D 0.030-0.07).
     Above D = 0.005: median |E/E_ref - 1| 1.0 %, 95th percentile 2.2 %.
     Below, the reference's D carries an offset: D E^2 of its stiff cells
     grows instead of tending to a constant (``validation/stiff_limit.py``;
