@@ -87,13 +87,12 @@ def scaling_errors(path: pathlib.Path, at: str = "records"):
             np.asarray(rec["emodulus"]), scaled / rec["emodulus"] - 1)
 
 
-def timing(path: pathlib.Path) -> tuple[int, int, float, float]:
-    """(runs stored, converged, runs' seconds, first to last store [s])"""
+def timing(path: pathlib.Path) -> tuple[int, int, float]:
+    """(runs stored, converged, runs' seconds)"""
     from dclab_hyperlut.solver.campaign.store import read_runs
     runs = read_runs(path.with_suffix(".runs.h5"))
     return (len(runs), int(runs["converged"].sum()),
-            float(runs["seconds"].sum()),
-            float(runs["stored"].max() - runs["stored"].min()))
+            float(runs["seconds"].sum()))
 
 
 def main() -> None:

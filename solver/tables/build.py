@@ -178,13 +178,12 @@ def _store_runs(store_paths: list[pathlib.Path], scene: Scene | None,
         if stored_before is not None and rank == len(store_paths) - 1:
             limit = pd.Timestamp(stored_before, tz="UTC").timestamp()
             runs = runs[runs["stored"].astype(float) < limit]
-        frames.append(runs.assign(store=path.name, _rank=rank))
+        frames.append(runs.assign(store=rank))
     runs = _campaign_runs(pd.concat(frames, ignore_index=True), scene)
     failed = ~runs["converged"].astype(bool)
-    runs = runs.assign(_rank=runs["_rank"] + len(frames) * failed)
-    return (runs.sort_values("_rank", kind="stable")
-            .drop_duplicates("key").drop(columns="_rank")
-            .sort_index())
+    order = runs["store"] + len(frames) * failed
+    return runs.loc[order.sort_values(kind="stable").index].drop_duplicates(
+        "key").sort_index()
 
 
 def _densified(cleaned: pd.DataFrame, converged: pd.DataFrame,
@@ -338,8 +337,8 @@ def build_table(store_path: str | os.PathLike
         "runs_converged": counts["converged"],
         "runs_valid": counts["valid"],
         "run_stores": [f"{path.name}: "
-                       f"{int((cleaned['store'] == path.name).sum())} "
-                       "valid runs" for path in paths],
+                       f"{int((cleaned['store'] == rank).sum())} "
+                       "valid runs" for rank, path in enumerate(paths)],
         "cleaning": report.summary(),
         "densify": (f"{len(records) - len(hull) - counts['valid']} records "
                     "interpolated "
