@@ -270,6 +270,22 @@ def test_campaign_like_another_store_where_it_lacks(tmp_path):
         planning.moduli_reached(first, SCENE, lacking="peak_stress")
 
 
+def test_only_some_radii():
+    """--only-radii: the radii as printed, matched to 0.5 %, with their
+    moduli; a radius matching none (or two) is named"""
+    plan = {4.329539: [2.0, 1.0], 6.806744: [3.0], 9.116701: [1.5]}
+    radii, moduli = planning.only_radii(list(plan), plan, [9.12, 4.33])
+    assert radii == [4.329539, 9.116701]
+    assert moduli == {4.329539: [2.0, 1.0], 9.116701: [1.5]}
+    radii, moduli = planning.only_radii([3.0, 4.0], [5.0, 1.0], [4.0])
+    assert radii == [4.0] and moduli == [5.0, 1.0]
+    with pytest.raises(ValueError, match="6.9 um matches 0 of the "
+                                         "sampling's radii"):
+        planning.only_radii(list(plan), plan, [6.9])
+    with pytest.raises(ValueError, match="matches 2"):
+        planning.only_radii([4.0, 4.01], [1.0], [4.005])
+
+
 def test_local_processes_single_threaded(tmp_path):
     """The default executor: spawned processes, one thread each"""
     store = tmp_path / "runs.h5"

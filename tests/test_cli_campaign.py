@@ -63,7 +63,9 @@ def test_cli_campaign_and_build_table(tmp_path, monkeypatch, capsys):
                        (["--like", str(tmp_path / "none.h5")],
                         "no converged run"),
                        (["--lacking", "peak_surface_pressure"],
-                        "--lacking needs --like OTHER")):
+                        "--lacking needs --like OTHER"),
+                       (["--radii", "3", "--only-radii", "4.5"],
+                        "the radius 4.5 um matches 0 of the sampling's")):
         assert cli.main(["campaign", str(tmp_path / "m2.h5"),
                          "--no-progress", *bad]) == 1
         assert error in capsys.readouterr().err

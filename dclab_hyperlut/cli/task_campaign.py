@@ -18,6 +18,9 @@ them again). Build the table with 'dclab-hyperlut build-table STORE'.
 --like OTHER takes the radii and moduli of OTHER's converged runs
 instead of the sampling: the same table at another --resolution, as far
 as OTHER reached (no time spent searching for the soft edge again).
+--only-radii keeps some of the radii, as printed (e.g. 4.33 9.12): with
+--retry-failed and a smaller --min-step, it searches again where these
+continuations stalled sooner than wanted.
 --min-step trades reach at a stall for time: the continuation's step is
 halved after each failure down to this relative change of E (default
 0.002; each failed step of a medium-preset cell costs about 100 s).
@@ -48,6 +51,9 @@ def add_parser(subparsers) -> None:
     ap.add_argument("--lacking", metavar="NAME",
                     help="with --like: only the radii where a converged "
                          "run of OTHER lacks the stored quantity NAME")
+    ap.add_argument("--only-radii", metavar="UM", type=float, nargs="+",
+                    help="only these radii [um] of the sampling or of "
+                         "--like, as printed (matched to 0.5 %%)")
     for flag, what in (
             ("--retry-failed", "run not-converged runs again"),
             ("--contour", "store the contours (about 64 kB per run)"),
@@ -57,7 +63,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..solver.campaign.planning import moduli_reached
+    from ..solver.campaign.planning import moduli_reached, only_radii
     from ..solver.campaign.runner import run_campaign
     try:
         scene = scene_from_args(args)
@@ -68,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
             radii = list(emoduli)
         else:
             radii, emoduli = sampling_from_args(args, scene)
+        if args.only_radii:
+            radii, emoduli = only_radii(radii, emoduli, args.only_radii)
         summary = run_campaign(
             args.store, scene, radii, emoduli, executor=args.scheduler,
             jobs=args.jobs, progress=not args.no_progress,

@@ -78,6 +78,49 @@ def moduli_reached(store_path: str | os.PathLike, scene: Scene,
     return {r: sorted(set(e), reverse=True) for r, e in sorted(out.items())}
 
 
+def only_radii(radii: Sequence[float], emoduli: Moduli,
+               wanted: Sequence[float], rel_tol: float = 5e-3
+               ) -> tuple[list[float], Moduli]:
+    """The part of a sampling at some of its radii
+
+    Parameters
+    ----------
+    radii
+        The sampling's radii [µm]
+    emoduli
+        Its Young's moduli [kPa] (:data:`Moduli`)
+    wanted
+        Radii [µm] to keep, as printed (e.g. ``4.33`` for 4.3295...)
+    rel_tol
+        A wanted radius matches a sampled one within this relative
+        difference
+
+    Returns
+    -------
+    radii, emoduli
+        The matched radii and their moduli
+
+    Raises
+    ------
+    ValueError
+        If a wanted radius matches none of the sampling's, or several
+    """
+    keep = []
+    for want in wanted:
+        match = [r for r in radii
+                 if math.isclose(r, want, rel_tol=rel_tol, abs_tol=0)]
+        if len(match) != 1:
+            listed = ", ".join(f"{r:.4g}" for r in radii)
+            raise ValueError(f"the radius {want:g} um matches "
+                             f"{len(match)} of the sampling's radii "
+                             f"({listed} um)")
+        keep.append(match[0])
+    keep = sorted(set(keep), key=list(radii).index)
+    if isinstance(emoduli, Mapping):
+        emoduli = {r: moduli_of(emoduli, r) for r in keep}
+    return keep, emoduli
+
+
 def plan_tasks(store_path: str | os.PathLike, scene: Scene,
                radii: Sequence[float], emoduli: Moduli,
                retry_failed: bool = False
