@@ -228,7 +228,7 @@ def test_regenerated_square_table_in_dclab_against_he_3d_fem_22():
     grows instead of tending to a constant (``validation/stiff_limit.py``;
     ours is flat, ``test_solver_square.py``). Over all records the 95th
     percentile is 12 %; with the reference's D lowered by 1.5e-4 it is
-    1.7 % (median 0.51 %).
+    1.8 % (median 0.49 %).
     """
     table = dh.catalog.load_table("HE-3D-NGS-26")
     ref, _ = dload.load_lut("HE-3D-FEM-22")
